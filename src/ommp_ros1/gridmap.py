@@ -142,20 +142,35 @@ class GridMap:
         ``limit``; points off the map give 0. Use it to check single poses
         (starts, goals, test samples); ``clearance`` is the field for planners.
         """
+        return self.nearest_obstacle(x, y, limit)[0]
+
+    def nearest_obstacle(self, x: float, y: float, limit: float):
+        """(distance [m], (row, col) or None) of the nearest blocked cell to (x, y).
+
+        Cells off the grid count as blocked (the cell returned is then outside
+        the index range). The distance is exact to the cell's square and capped
+        at ``limit``; None means nothing blocked lies within ``limit``.
+        """
         ox, oy, yaw = self.origin
         c, s = math.cos(yaw), math.sin(yaw)
         u = (c * (x - ox) + s * (y - oy)) / self.resolution
         v = (-s * (x - ox) + c * (y - oy)) / self.resolution
         if not (0 <= u < self.width and 0 <= v < self.height):
-            return 0.0
+            return 0.0, (int(math.floor(v)), int(math.floor(u)))
         reach = int(math.ceil(limit / self.resolution)) + 1
         r0, c0 = int(v) - reach, int(u) - reach
-        window = np.pad(self.blocked, reach + 1, constant_values=True)[
-            r0 + reach + 1: r0 + 3 * reach + 2, c0 + reach + 1: c0 + 3 * reach + 2
+        pad = reach + 1
+        window = np.pad(self.blocked, pad, constant_values=True)[
+            r0 + pad: r0 + pad + 2 * reach + 1, c0 + pad: c0 + pad + 2 * reach + 1
         ]
         rows, cols = np.nonzero(window)
         if rows.size == 0:
-            return float(limit)
+            return float(limit), None
         gx = np.maximum(np.abs(cols + c0 + 0.5 - u) - 0.5, 0.0)
         gy = np.maximum(np.abs(rows + r0 + 0.5 - v) - 0.5, 0.0)
-        return float(min(limit, np.sqrt(gx**2 + gy**2).min() * self.resolution))
+        dist = np.sqrt(gx**2 + gy**2)
+        best = int(np.argmin(dist))
+        cell = (int(rows[best] + r0), int(cols[best] + c0))
+        if dist[best] * self.resolution >= limit:
+            return float(limit), None
+        return float(dist[best] * self.resolution), cell
