@@ -45,6 +45,9 @@ _ENCODABLE: Dict[str, Tuple[type, List[Tuple[str, Callable, Optional[object]]]]]
 # candump -L "(stamp) iface ID#DATA", "iface ID#DATA" or a bare cansend "ID#DATA".
 _LINE = re.compile(r"^\s*(?:\((?P<stamp>[0-9.]+)\)\s+)?(?:(?P<iface>[^\s#()]+)\s+)?"
                    r"(?P<id>[0-9A-Fa-f]{1,8})#(?P<data>[0-9A-Fa-f.]*)\s*$")
+# candump's default form: "[(stamp)] iface  ID   [DLC]  B0 B1 ...".
+_SPACED = re.compile(r"^\s*(?:\((?P<stamp>[0-9.]+)\)\s+)?(?P<iface>[^\s#()]+)\s+"
+                     r"(?P<id>[0-9A-Fa-f]{1,8})\s+\[(?P<dlc>\d)\]\s*(?P<data>(?:[0-9A-Fa-f]{2}\s*)*)$")
 
 
 def register(parser: argparse.ArgumentParser) -> None:
@@ -108,13 +111,18 @@ def build_message(name: str, pairs: Iterable[str]):
 def parse_line(line: str) -> Tuple[Optional[float], Optional[str], int, bytes]:
     """``(timestamp, interface, id, data)`` of one candump/cansend line.
 
+    Accepts ``(TIME) IFACE ID#DATA`` (candump -L), ``IFACE ID#DATA``, ``ID#DATA``
+    (cansend) and candump's default ``[(TIME)] IFACE ID [DLC] B0 B1 ...``.
+
     Raises:
-        ValueError: the line is not in one of the three forms.
+        ValueError: the line is in none of these forms.
     """
-    match = _LINE.match(line)
+    match = _LINE.match(line) or _SPACED.match(line)
     if match is None:
         raise ValueError("not a candump line: expected [(TIME)] [IFACE] ID#DATA")
-    hexdata = match.group("data").replace(".", "")
+    hexdata = re.sub(r"[.\s]", "", match.group("data"))
+    if match.re is _SPACED and len(hexdata) != 2 * int(match.group("dlc")):
+        raise ValueError(f"[{match.group('dlc')}] does not match {len(hexdata) // 2} data bytes")
     if len(hexdata) % 2:
         raise ValueError(f"odd number of hex digits in data {match.group('data')!r}")
     stamp = match.group("stamp")

@@ -135,6 +135,16 @@ def test_decode_with_stamps_adds_time_and_interface(capsys, monkeypatch):
     ]
 
 
+def test_decode_accepts_candumps_default_spaced_form(capsys, monkeypatch):
+    text = ("  can0  221   [8]  01 F4 01 2C 00 00 00 00\n"
+            "(1700000000.5) can1 421 [1] 01\n"
+            "  can0  221   [3]  01 F4\n")
+    status, objects, errors = _decode(capsys, monkeypatch, text)
+    assert objects == [EXPECTED[0], {"id": 1057, "message": "control_mode", "mode": 1}]
+    assert status == 1 and len(errors) == 1
+    assert errors[0].startswith("line 3: [3] does not match 2 data bytes")
+
+
 def test_decode_reads_a_file(capsys, tmp_path):
     path = tmp_path / "capture.log"
     path.write_text(CAPTURE)
