@@ -107,6 +107,7 @@ _BY_ID: Dict[int, _Spec] = {s.arbitration_id: s for s in _SPECS.values() if s.cl
 for _spec in (_SPECS[f.MotorHighSpeed], _SPECS[f.MotorLowSpeed]):
     for _n in range(1, f.MOTOR_COUNT + 1):
         _BY_ID[_spec.arbitration_id + _n] = _spec
+del _spec, _n
 
 #: CLI/JSON name of every message type, including those without a ``_Spec``.
 MESSAGE_NAMES: Dict[type, str] = {s.cls: s.name for s in _SPECS.values()}

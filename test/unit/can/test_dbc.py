@@ -66,3 +66,14 @@ def test_cantools_and_codec_agree_on_any_payload(db, ident, data):
         if name == "enable":
             value = data[0]  # the codec reads any non-zero b0 as True
         assert theirs[name] == pytest.approx(value, abs=1e-9), (hex(ident), name)
+
+
+def test_cantools_encodes_rounded_values_but_the_codec_truncates_like_the_sdk(db):
+    # Why the codec does not encode with cantools: cantools rounds, the SDK truncates.
+    values = {"linear": 0.251, "angular": -0.502, "lateral": 0.3, "steering": -1.2}
+    theirs = db.encode_message(0x111, values)
+    ours = codec.encode(MotionCommand(**values)).data
+    assert theirs.hex().upper() == "00FBFE0A012CFB50"  # 251, -502, 300, -1200
+    assert ours.hex().upper() == "00FAFE0B012CFB50"  # 250, -501, 300, -1200 (SDK bytes)
+    exact = {"linear": 0.5, "angular": -0.3, "lateral": 0.0, "steering": 1.5}
+    assert db.encode_message(0x111, exact) == codec.encode(MotionCommand(**exact)).data
