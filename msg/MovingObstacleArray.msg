@@ -1,0 +1,3 @@
+# All moving obstacles known at header.stamp (frame_id: map).
+std_msgs/Header header
+ommp_ros1/MovingObstacle[] obstacles

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Run every test/rostest/*.test with rostest against its own master; fail if any fails.
+# (catkin_make run_tests exits 0 even when tests fail, so each rostest's exit code is used.)
+set -uo pipefail
+cd "$(dirname "$0")/.."
+source scripts/env.sh
+export ROS_HOME; ROS_HOME=$(mktemp -d /tmp/ommp_ros_home.XXXXXX)
+export ROS_LOG_DIR="$ROS_HOME/log"
+passed=0; failed=0; failures=()
+for test in test/rostest/*.test; do
+  [ -e "$test" ] || continue
+  name=$(basename "$test")
+  start=$(date +%s)
+  if timeout 600 rostest ommp_ros1 "$name" > "$ROS_HOME/$name.log" 2>&1; then
+    passed=$((passed + 1)); echo "[rostest] PASS $name ($(( $(date +%s) - start )) s)"
+  else
+    failed=$((failed + 1)); failures+=("$name"); echo "[rostest] FAIL $name ($(( $(date +%s) - start )) s)"
+    tail -40 "$ROS_HOME/$name.log"
+  fi
+done
+echo "rostest: $passed passed, $failed failed"
+[ "$failed" -eq 0 ] || { echo "[rostest] failed: ${failures[*]} (logs in $ROS_HOME)"; exit 1; }
+rm -rf "$ROS_HOME"
