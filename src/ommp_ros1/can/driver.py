@@ -1,0 +1,444 @@
+"""The host side of an AgileX base: wheel commands in, 0x111 at 200 Hz out (ROS-free).
+
+``BaseDriver(bus, config)`` owns two threads on an injected python-can bus:
+
+* **tx** streams 0x111 at ``command_rate_hz`` on absolute deadlines, each frame
+  carrying the latest wheel command. With ``phase_lock`` the deadline grid
+  drifts (at most ``phase_step_s`` per period) until ticks fall ``phase_lag_s``
+  after command arrivals: a 200 Hz command stream (the paper's f_con) then
+  reaches the bus within about the lag instead of up to one period, while the
+  stream stays on a 200 Hz grid whatever the commands do.
+  While the base is not in CAN mode it also sends 0x421 (CAN mode) every
+  ``enable_period_s``: the current SDK sends it once, and a rebooted base then
+  stays in standby (``shared/agilex_protocol.md`` section 4.7).
+* **rx** decodes feedback: 0x211 (mode, battery, errors), 0x221 (twist, odometry),
+  0x311, 0x25x, 0x26x, 0x361. Unknown ids, short frames and error frames are
+  counted, never raised.
+
+State machine (:class:`DriverState`): ``enabling`` until 0x211 b1 == 1, then
+``running``; back to ``enabling`` whenever 0x211 reports another mode; ``fault``
+when no 0x221 arrived for ``feedback_timeout_s`` (the mode is then unknown
+until a fresh 0x211 confirms it); ``stopped`` after :meth:`close`. Outside
+``running``, with an e-stopped base, or when no wheel command came for
+``cmd_timeout_s``, the frames carry zero speed.
+
+Odometry: by default from 0x221, like the vendor nodes. 0x311 would survive
+lost frames (its distances are cumulative), but on these skid-steer bases the
+yaw from ``(d_right - d_left) / track`` needs an effective track that slip makes
+differ from the geometric one, while 0x221 carries the firmware's own yaw rate.
+``odometry_source: odometer`` selects 0x311 for a calibrated track.
+"""
+from __future__ import annotations
+
+import collections
+import enum
+import logging
+import math
+import threading
+import time
+from dataclasses import dataclass
+from typing import Deque, Dict, Optional, Tuple
+
+import can
+
+from . import codec
+from . import frames as fr
+from .config import DriverConfig
+from .odometry import Odometry, Pose2D
+
+_LOG = logging.getLogger(__name__)
+_RECV_TIMEOUT_S = 0.05
+_RATE_WINDOW_S = 1.0
+
+
+class DriverState(enum.Enum):
+    """Where the driver's state machine is."""
+
+    ENABLING = "enabling"
+    RUNNING = "running"
+    FAULT = "fault"
+    STOPPED = "stopped"
+
+
+def wheel_to_twist(v_right: float, v_left: float, track_m: float) -> Tuple[float, float]:
+    """Wheel speeds [m/s] -> (linear [m/s], angular [rad/s, CCW +]) for axle track ``track_m``."""
+    return 0.5 * (v_right + v_left), (v_right - v_left) / track_m
+
+
+def limit_twist(linear: float, angular: float, max_linear: float, max_angular: float) -> Tuple[float, float]:
+    """Scale (linear, angular) by one factor so both are within their limits.
+
+    One common factor keeps the curvature, so the base stays on the planned
+    arc instead of cutting it, as independent clamping would.
+    """
+    scale = 1.0
+    if abs(linear) > max_linear:
+        scale = max_linear / abs(linear)
+    if abs(angular) * scale > max_angular:
+        scale = max_angular / abs(angular)
+    return linear * scale, angular * scale
+
+
+@dataclass(frozen=True)
+class OdometryReading:
+    """Pose and twist estimate. stamp: time.time() of the last feedback [s]."""
+
+    pose: Pose2D
+    linear: float
+    angular: float
+    stamp: float
+
+
+@dataclass(frozen=True)
+class DriverStatus:
+    """A snapshot for diagnostics.
+
+    ``control_mode``/``vehicle_state``/``battery_voltage`` are None until the
+    first 0x211; ``rates_hz`` maps frame ids to rates over the last second
+    (0x111 is what was sent); ``counts`` holds the cumulative counters
+    (rx, tx, unknown, short, error_frames, bus_errors, rejected_commands,
+    enable_requests, feedback_faults, odometer_resets).
+    """
+
+    state: str
+    control_mode: Optional[int]
+    vehicle_state: Optional[int]
+    battery_voltage: Optional[float]
+    error_code: int
+    error_words: Tuple[str, ...]
+    cmd_timed_out: bool
+    feedback_age_s: Optional[float]
+    rates_hz: Dict[int, float]
+    counts: Dict[str, int]
+    motors: Dict[int, Dict[str, float]]
+
+
+class _RateMeter:
+    """Events per key over the last completed window."""
+
+    def __init__(self, now: float) -> None:
+        self._start = now
+        self._counts: collections.Counter = collections.Counter()
+        self.rates: Dict[int, float] = {}
+
+    def add(self, key: int, now: float) -> None:
+        self._counts[key] += 1
+        self.roll(now)
+
+    def roll(self, now: float) -> None:
+        span = now - self._start
+        if span >= _RATE_WINDOW_S:
+            self.rates = {k: n / span for k, n in sorted(self._counts.items())}
+            self._counts.clear()
+            self._start = now
+
+
+class BaseDriver:
+    """Drives one base over ``bus``; see the module docstring.
+
+    Args:
+        bus: an open python-can bus; the caller owns and closes it.
+        config: driver parameters.
+
+    Use ``with BaseDriver(bus, cfg) as driver:`` or :meth:`start` / :meth:`close`.
+    """
+
+    def __init__(self, bus: can.BusABC, config: DriverConfig = DriverConfig()) -> None:
+        self._bus = bus
+        self._cfg = config
+        self._base = config.base()
+        self._period = 1.0 / config.command_rate_hz
+        self._cond = threading.Condition()
+        self._send_lock = threading.Lock()
+        now = time.perf_counter()
+        self._state = DriverState.ENABLING
+        self._started = now
+        self._stop = False
+        self._threads: Tuple[threading.Thread, ...] = ()
+        # wheel command: (linear, angular) after limits, when, sequence number
+        self._cmd = (0.0, 0.0)
+        self._cmd_time: Optional[float] = None
+        self._cmd_seq = 0
+        self._sent_seq = 0
+        self._last_send = -math.inf
+        self._next_enable = now
+        # feedback
+        self._system: Optional[fr.SystemState] = None
+        self._last_motion: Optional[float] = None
+        self._last_motion_stamp: Optional[float] = None
+        self._twist = (0.0, 0.0)
+        self._odom = Odometry(self._base.track_m, max_step_m=self._base.max_linear_mps * 0.5)
+        self._motors: Dict[int, Dict[str, float]] = {}
+        self._counts: collections.Counter = collections.Counter()
+        self._rx_rates = _RateMeter(now)
+        self._tx_rates = _RateMeter(now)
+        self._known_ids = frozenset(codec.known_ids())
+        samples = config.timing_samples or 1
+        self.latencies_s: Deque[float] = collections.deque(maxlen=samples)
+        self.periods_s: Deque[float] = collections.deque(maxlen=samples)
+
+    # --- life cycle ------------------------------------------------------------
+    def start(self) -> "BaseDriver":
+        """Start the tx and rx threads (idempotent)."""
+        if not self._threads:
+            name = getattr(self._bus, "channel_info", "bus")
+            self._threads = (
+                threading.Thread(target=self._tx_loop, name=f"can-tx {name}", daemon=True),
+                threading.Thread(target=self._rx_loop, name=f"can-rx {name}", daemon=True),
+            )
+            for thread in self._threads:
+                thread.start()
+        return self
+
+    def close(self) -> None:
+        """Stop streaming, send zero speed, then standby (0x421 b0 = 0); join the threads."""
+        with self._cond:
+            if self._state is DriverState.STOPPED:
+                return
+            self._stop = True
+            self._cond.notify_all()
+        tx = self._threads[0] if self._threads else None
+        if tx is not None:
+            tx.join()
+        for _ in range(self._cfg.shutdown_zero_frames):
+            self._send(fr.MotionCommand(0.0, 0.0))
+            time.sleep(self._period)
+        self._send(fr.ControlModeCommand(fr.MODE_STANDBY))
+        with self._cond:
+            self._state = DriverState.STOPPED
+        for thread in self._threads[1:]:
+            thread.join()
+
+    def __enter__(self) -> "BaseDriver":
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # --- inputs ------------------------------------------------------------------
+    def set_wheel_command(self, v_right: float, v_left: float) -> Tuple[float, float]:
+        """Command wheel speeds [m/s]; returns the (linear, angular) that will be sent.
+
+        The twist is scaled into the model's limits (keeping the curvature).
+
+        Raises:
+            ValueError: a speed is NaN or infinite (the previous command stays
+                in force until the command timeout).
+        """
+        if not (math.isfinite(v_right) and math.isfinite(v_left)):
+            with self._cond:
+                self._counts["rejected_commands"] += 1
+            raise ValueError(f"wheel command v_right={v_right!r}, v_left={v_left!r} is not finite")
+        linear, angular = wheel_to_twist(v_right, v_left, self._base.track_m)
+        linear, angular = limit_twist(linear, angular, self._base.max_linear_mps, self._base.max_angular_radps)
+        with self._cond:
+            self._cmd = (linear, angular)
+            self._cmd_time = time.perf_counter()
+            self._cmd_seq += 1
+        return linear, angular
+
+    # --- outputs -----------------------------------------------------------------
+    @property
+    def state(self) -> DriverState:
+        """The state machine's current state."""
+        with self._cond:
+            return self._state
+
+    def odometry(self) -> OdometryReading:
+        """The current odometry estimate."""
+        with self._cond:
+            return OdometryReading(self._odom.pose, self._twist[0], self._twist[1],
+                                   self._last_motion_stamp or 0.0)
+
+    def status(self) -> DriverStatus:
+        """A diagnostics snapshot (see :class:`DriverStatus`)."""
+        now = time.perf_counter()
+        with self._cond:
+            system = self._system
+            self._rx_rates.roll(now)
+            self._tx_rates.roll(now)
+            rates = dict(self._rx_rates.rates)
+            rates.update(self._tx_rates.rates)
+            code = system.error_code if system else 0
+            return DriverStatus(
+                state=self._state.value,
+                control_mode=system.control_mode if system else None,
+                vehicle_state=system.vehicle_state if system else None,
+                battery_voltage=system.battery_voltage if system else None,
+                error_code=code,
+                error_words=tuple(codec.error_words(code, self._cfg.error_layout)),
+                cmd_timed_out=self._cmd_timed_out(now),
+                feedback_age_s=None if self._last_motion is None else now - self._last_motion,
+                rates_hz=rates,
+                counts=dict(self._counts, odometer_resets=self._odom.resets),
+                motors={k: dict(v) for k, v in self._motors.items()},
+            )
+
+    # --- tx thread -------------------------------------------------------------
+    def _tx_loop(self) -> None:
+        next_tick = time.perf_counter()
+        while True:
+            with self._cond:
+                while not self._stop and time.perf_counter() < next_tick:
+                    self._cond.wait(max(0.0, next_tick - time.perf_counter()))
+                if self._stop:
+                    return
+                now = time.perf_counter()
+                self._check_feedback(now)
+                msg, seq, cmd_time = self._motion_command(now)
+                enable = self._enable_due(now)
+                fresh = seq != self._sent_seq
+            self._send_motion(msg, seq, cmd_time)
+            if enable:
+                self._send(fr.ControlModeCommand(fr.MODE_CAN))
+            shift = self._phase_shift(next_tick, cmd_time) if fresh else 0.0
+            next_tick += self._period + shift
+            if next_tick < now:  # fell behind (suspended): resume, do not burst
+                next_tick = now + self._period
+
+    def _phase_shift(self, tick: float, cmd_time: Optional[float]) -> float:
+        """Period correction [s] that moves the tick grid to ``phase_lag_s`` after commands.
+
+        A command stream at the stream's rate then meets a tick just after each
+        command (latency ~ the lag, not up to one period), while the bounded
+        step keeps the period within ``phase_step_s`` of nominal (rate and jitter).
+        """
+        if not self._cfg.phase_lock or cmd_time is None:
+            return 0.0
+        error = (tick - cmd_time) - self._cfg.phase_lag_s
+        error = (error + 0.5 * self._period) % self._period - 0.5 * self._period  # nearest tick
+        step = self._cfg.phase_step_s
+        return -min(max(error, -step), step)
+
+    def _motion_command(self, now: float) -> Tuple[fr.MotionCommand, int, Optional[float]]:
+        """The 0x111 to send now (zero unless running, normal and commanded)."""
+        seq, cmd_time = self._cmd_seq, self._cmd_time
+        moving = (self._state is DriverState.RUNNING and self._system is not None
+                  and self._system.vehicle_state == fr.VEHICLE_NORMAL and not self._cmd_timed_out(now))
+        linear, angular = self._cmd if moving else (0.0, 0.0)
+        return fr.MotionCommand(linear, angular), seq, cmd_time
+
+    def _cmd_timed_out(self, now: float) -> bool:
+        return self._cmd_time is None or now - self._cmd_time > self._cfg.cmd_timeout_s
+
+    def _check_feedback(self, now: float) -> None:
+        last = self._started if self._last_motion is None else self._last_motion
+        if self._state is not DriverState.FAULT and now - last > self._cfg.feedback_timeout_s:
+            _LOG.warning("%s: no motion feedback (0x221) for %.3f s: fault",
+                         getattr(self._bus, "channel_info", "bus"), now - last)
+            self._state = DriverState.FAULT
+            self._counts["feedback_faults"] += 1
+
+    def _enable_due(self, now: float) -> bool:
+        if self._state is DriverState.RUNNING or now < self._next_enable:
+            return False
+        self._next_enable = now + self._cfg.enable_period_s
+        self._counts["enable_requests"] += 1
+        return True
+
+    def _send_motion(self, msg: fr.MotionCommand, seq: int, cmd_time: Optional[float]) -> None:
+        before = time.perf_counter()
+        self._send(msg)
+        after = time.perf_counter()
+        with self._cond:
+            if self._cfg.timing_samples:
+                if self._last_send > -math.inf:
+                    self.periods_s.append(before - self._last_send)
+                if seq != self._sent_seq and cmd_time is not None:
+                    self.latencies_s.append(after - cmd_time)
+            self._last_send = before
+            self._sent_seq = seq
+            self._tx_rates.add(fr.MOTION_COMMAND_ID, after)
+
+    def _send(self, msg) -> None:
+        frame = codec.encode(msg)
+        message = can.Message(arbitration_id=frame.arbitration_id, data=frame.data, is_extended_id=False)
+        try:
+            with self._send_lock:
+                self._bus.send(message)
+        except (can.CanError, OSError) as err:
+            with self._cond:
+                self._counts["bus_errors"] += 1
+            _LOG.debug("send 0x%03X failed: %s", frame.arbitration_id, err)
+            return
+        with self._cond:
+            self._counts["tx"] += 1
+
+    # --- rx thread -------------------------------------------------------------
+    def _rx_loop(self) -> None:
+        while True:
+            with self._cond:
+                if self._state is DriverState.STOPPED:
+                    return
+            try:
+                message = self._bus.recv(_RECV_TIMEOUT_S)
+            except (can.CanError, OSError, ValueError) as err:
+                with self._cond:
+                    self._counts["bus_errors"] += 1
+                _LOG.debug("receive failed: %s", err)
+                time.sleep(_RECV_TIMEOUT_S)  # a dead socket would otherwise spin
+                continue
+            if message is not None:
+                self._handle(message)
+
+    def _handle(self, message: can.Message) -> None:
+        now = time.perf_counter()
+        with self._cond:
+            self._counts["rx"] += 1
+            if message.is_error_frame:
+                self._counts["error_frames"] += 1
+                return
+            ident = message.arbitration_id
+            if message.is_extended_id or message.is_remote_frame or ident not in self._known_ids:
+                self._counts["unknown"] += 1
+                return
+            try:
+                decoded = codec.decode(ident, bytes(message.data))
+            except codec.CodecError:
+                self._counts["short"] += 1
+                return
+            self._rx_rates.add(ident, now)
+            self._apply(decoded, now, message.timestamp)
+
+    def _apply(self, msg, now: float, stamp: float) -> None:
+        if isinstance(msg, fr.SystemState):
+            self._on_system_state(msg)
+        elif isinstance(msg, fr.MotionState):
+            self._on_motion_state(msg, now, stamp)
+        elif isinstance(msg, fr.Odometry):
+            if self._cfg.odometry_source == "odometer":
+                self._odom.add_wheels(msg.left, msg.right)
+        elif isinstance(msg, fr.MotorHighSpeed):
+            self._motors.setdefault(msg.motor, {}).update(rpm=msg.rpm, current=msg.current)
+        elif isinstance(msg, fr.MotorLowSpeed):
+            self._motors.setdefault(msg.motor, {}).update(
+                driver_voltage=msg.driver_voltage, driver_temperature=msg.driver_temperature,
+                motor_temperature=msg.motor_temperature, driver_status=msg.driver_status)
+
+    def _on_system_state(self, msg: fr.SystemState) -> None:
+        previous = self._system
+        self._system = msg
+        if msg.can_mode:
+            if self._state is DriverState.ENABLING:
+                _LOG.info("base confirmed CAN command mode")
+                self._state = DriverState.RUNNING
+        elif self._state is DriverState.RUNNING:
+            _LOG.warning("base left CAN mode (control mode %d): re-enabling", msg.control_mode)
+            self._state = DriverState.ENABLING
+            self._next_enable = time.perf_counter()
+        if msg.vehicle_state != fr.VEHICLE_NORMAL and (previous is None or previous.vehicle_state != msg.vehicle_state):
+            _LOG.warning("base reports vehicle state %d (1 = e-stop)", msg.vehicle_state)
+
+    def _on_motion_state(self, msg: fr.MotionState, now: float, stamp: float) -> None:
+        wall = stamp if stamp > 0 else time.time()
+        if self._last_motion is not None and self._cfg.odometry_source == "motion_state":
+            # the base's own feedback period; capped so a gap is not bridged blindly
+            dt = min(now - self._last_motion, self._cfg.feedback_timeout_s)
+            self._odom.add_twist(msg.linear, msg.angular, dt)
+        self._last_motion = now
+        self._last_motion_stamp = wall
+        self._twist = (msg.linear, msg.angular)
+        if self._state is DriverState.FAULT:
+            _LOG.info("motion feedback is back")
+            self._state = DriverState.ENABLING
+            self._next_enable = now

@@ -1,0 +1,78 @@
+"""Planar odometry for a differential-drive base, from twist or wheel distances.
+
+Two update rules, one pose:
+
+* :meth:`Odometry.add_twist` integrates a measured linear speed [m/s] and yaw
+  rate [rad/s] over ``dt`` (0x221, what the vendor ROS nodes do);
+* :meth:`Odometry.add_wheels` takes the cumulative left/right wheel distances
+  [m] (0x311) and integrates their increments, with the yaw increment
+  ``(d_right - d_left) / track``.
+
+Both use the midpoint heading (second-order in the yaw increment), which is
+exact for a constant-curvature step.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Optional, Tuple
+
+
+@dataclass(frozen=True)
+class Pose2D:
+    """x, y [m] and yaw [rad, in (-pi, pi]] in the odometry frame."""
+
+    x: float = 0.0
+    y: float = 0.0
+    yaw: float = 0.0
+
+
+class Odometry:
+    """Integrates base motion into a :class:`Pose2D`.
+
+    Args:
+        track_m: axle track for the wheel-distance rule [m].
+        max_step_m: a wheel-distance increment larger than this is a counter
+            reset (base reboot) or a glitch: the pose is kept and the counters
+            re-baselined [m].
+    """
+
+    def __init__(self, track_m: float, max_step_m: float = 0.5) -> None:
+        self._track = track_m
+        self._max_step = max_step_m
+        self._x = self._y = self._yaw = 0.0
+        self._wheels: Optional[Tuple[float, float]] = None
+        self.resets = 0  # wheel-counter discontinuities seen
+
+    @property
+    def pose(self) -> Pose2D:
+        """The current pose estimate."""
+        return Pose2D(self._x, self._y, self._yaw)
+
+    def add_twist(self, linear: float, angular: float, dt: float) -> None:
+        """Advance by a linear speed [m/s] and yaw rate [rad/s] held for ``dt`` [s]."""
+        self._step(linear * dt, angular * dt)
+
+    def add_wheels(self, left_m: float, right_m: float) -> None:
+        """Advance to cumulative wheel distances ``left_m``, ``right_m`` [m]."""
+        if self._wheels is None:
+            self._wheels = (left_m, right_m)
+            return
+        d_left = left_m - self._wheels[0]
+        d_right = right_m - self._wheels[1]
+        self._wheels = (left_m, right_m)
+        if abs(d_left) > self._max_step or abs(d_right) > self._max_step:
+            self.resets += 1
+            return
+        self._step(0.5 * (d_left + d_right), (d_right - d_left) / self._track)
+
+    def reset(self, pose: Pose2D = Pose2D()) -> None:
+        """Set the pose; the next wheel distances become the new baseline."""
+        self._x, self._y, self._yaw = pose.x, pose.y, pose.yaw
+        self._wheels = None
+
+    def _step(self, distance: float, dyaw: float) -> None:
+        heading = self._yaw + 0.5 * dyaw
+        self._x += distance * math.cos(heading)
+        self._y += distance * math.sin(heading)
+        self._yaw = math.atan2(math.sin(self._yaw + dyaw), math.cos(self._yaw + dyaw))
