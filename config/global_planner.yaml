@@ -1,0 +1,23 @@
+# Global planner (paper Section III.C-III.E); defaults = the paper's values where it
+# gives them. Load with ommp_ros1.config.from_dict(GlobalPlannerConfig, ...).
+robot_radius_m: 0.35      # disc radius of every robot [m]
+safety_margin_m: 0.0      # extra clearance on top of the radius [m]
+comm_radius_m: 1.5        # communication radius R of the neighbour sets [m]
+workers: 1                # threads planning a fleet at once (the A* releases the GIL)
+ags:
+  order: 4                # AGS order N (the paper's figure shows 4)
+  penalty_radius_m: 0.2   # virtual obstacle disc around each lower-order turning point [m]
+  penalty_cost: 5.0       # cost multiplier of those discs where hard walls would cut the way
+  max_detour: 0.05        # a higher order may be at most 5 % longer than order 1
+  heuristic_weight: 1.0   # 1 = optimal A*
+  window_margin_m: 3.0    # search window around start/goal (order 1) or order 1's path [m]
+  coarsen: 1              # search on coarsen x coarsen blocks (1 = every cell)
+fit:
+  degree: 3               # clamped NURBS degree
+  max_rounds: 12          # midpoint-insertion rounds before FitError
+  sample_spacing_m: 0.05  # largest spacing of the returned path [m]
+  check_step_cells: 0.25  # collision-check sampling step [cells]
+replan:
+  mode: penalty           # penalty (heuristic value 10000) or closed (CloseList)
+  region_cost: 10000.0    # the paper's value
+  region_radius_m: 0.7    # disc around each point another robot will occupy [m]

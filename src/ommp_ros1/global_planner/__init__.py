@@ -1,0 +1,16 @@
+"""The global planner (paper Section III.C-III.E): AGS, NURBS fitting, distance table, replanning.
+
+``GlobalPlanner`` (planner.py) is the entry point; see each module's docstring.
+"""
+from __future__ import annotations
+
+from .config import AgsConfig, FitConfig, GlobalPlannerConfig, ReplanConfig
+from .distance_table import DistanceTable, neighbour_sets, squared_distances
+from .planner import GlobalPath, GlobalPlanner
+from .replanning import TravelTimeChoice, avoid_cost, choose_path
+
+__all__ = [
+    "AgsConfig", "FitConfig", "GlobalPlannerConfig", "ReplanConfig", "DistanceTable",
+    "neighbour_sets", "squared_distances", "GlobalPath", "GlobalPlanner", "TravelTimeChoice",
+    "avoid_cost", "choose_path",
+]

@@ -1,0 +1,150 @@
+"""Parameters of the global planner (paper Section III.C-III.E), as frozen dataclasses.
+
+Load them with ``ommp_ros1.config.from_dict(GlobalPlannerConfig, data, "global_planner")``;
+``config/global_planner.yaml`` holds the defaults. Distances are in metres, costs are
+dimensionless multipliers of a cell's base travel cost (1 for a free cell).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+SEARCH_MODES = ("penalty", "closed")
+
+
+@dataclass(frozen=True)
+class AgsConfig:
+    """Augmented Graph Search.
+
+    Attributes:
+        order: number of searches; order 1 is plain A*, each higher order penalises
+            the turning points of every lower order (the paper's figure uses 4).
+        penalty_radius_m: radius of the penalised disc around each turning point [m].
+        penalty_cost: cost multiplier of a cell inside a penalised disc, used where the
+            discs as hard virtual obstacles would cut the start off the goal or force
+            a long detour (1 = no soft fallback).
+        max_detour: a higher order may be at most this share longer than order 1;
+            a longer one keeps the previous order's path.
+        heuristic_weight: A* heuristic inflation (1.0 = optimal A*; above 1 trades path
+            length, at most by this factor, for fewer expansions).
+        window_margin_m: searches run inside the bounding box of start and goal (order 1)
+            or of the order-1 path (higher orders) grown by this margin [m]; order 1
+            falls back to the whole map when the box holds no path.
+        coarsen: search on blocks of coarsen x coarsen cells (a block is free iff all
+            its cells are), ~coarsen² fewer nodes; a robot whose start or goal block
+            is not free, or not connected, is searched on the full grid. Fitting and
+            collision checking always use the full grid. 1 = search every cell.
+    """
+
+    order: int = 4
+    penalty_radius_m: float = 0.2
+    penalty_cost: float = 5.0
+    max_detour: float = 0.05
+    heuristic_weight: float = 1.0
+    window_margin_m: float = 3.0
+    coarsen: int = 1
+
+    def validate(self) -> None:
+        """Raise ValueError on values the search cannot use."""
+        if self.order < 1:
+            raise ValueError(f"order must be >= 1, got {self.order}")
+        if self.penalty_radius_m < 0:
+            raise ValueError(f"penalty_radius_m must be >= 0, got {self.penalty_radius_m}")
+        if not 1.0 <= self.penalty_cost <= 100000.0:
+            raise ValueError(f"penalty_cost must lie in [1, 100000], got {self.penalty_cost}")
+        if not 0.0 <= self.max_detour <= 1.0:
+            raise ValueError(f"max_detour must lie in [0, 1], got {self.max_detour}")
+        if not 1.0 <= self.heuristic_weight <= 5.0:
+            raise ValueError(f"heuristic_weight must lie in [1, 5], got {self.heuristic_weight}")
+        if self.window_margin_m < 0:
+            raise ValueError(f"window_margin_m must be >= 0, got {self.window_margin_m}")
+        if not 1 <= self.coarsen <= 8:
+            raise ValueError(f"coarsen must lie in [1, 8], got {self.coarsen}")
+
+
+@dataclass(frozen=True)
+class FitConfig:
+    """NURBS fitting with continuous collision checking.
+
+    Attributes:
+        degree: curve degree (clamped knot vector).
+        max_rounds: midpoint-insertion rounds before fitting gives up (FitError).
+        sample_spacing_m: largest spacing of the returned samples [m] (<= 0.05).
+        check_step_cells: sampling step of the collision check, in cells (< 0.5: gaps
+            stay below twice this, under one cell, so every crossed cell is visited).
+    """
+
+    degree: int = 3
+    max_rounds: int = 12
+    sample_spacing_m: float = 0.05
+    check_step_cells: float = 0.25
+
+    def validate(self) -> None:
+        """Raise ValueError on values the fitter cannot use."""
+        if not 1 <= self.degree <= 5:
+            raise ValueError(f"degree must lie in [1, 5], got {self.degree}")
+        if self.max_rounds < 1:
+            raise ValueError(f"max_rounds must be >= 1, got {self.max_rounds}")
+        if not 0.0 < self.sample_spacing_m <= 0.05:
+            raise ValueError(f"sample_spacing_m must lie in (0, 0.05], got {self.sample_spacing_m}")
+        if not 0.0 < self.check_step_cells < 0.5:
+            raise ValueError(f"check_step_cells must lie in (0, 0.5), got {self.check_step_cells}")
+
+
+@dataclass(frozen=True)
+class ReplanConfig:
+    """Replanning around the regions other robots will occupy (Algorithm 3).
+
+    Attributes:
+        mode: ``penalty`` (cells of the regions cost ``region_cost``, the paper's
+            heuristic value 10000) or ``closed`` (they are obstacles for this search).
+        region_cost: cost multiplier of a region cell in ``penalty`` mode.
+        region_radius_m: radius of the disc marked around each region point [m]
+            (default: two robot radii, the footprint another robot blocks).
+    """
+
+    mode: str = "penalty"
+    region_cost: float = 10000.0
+    region_radius_m: float = 0.7
+
+    def validate(self) -> None:
+        """Raise ValueError on values the replanner cannot use."""
+        if self.mode not in SEARCH_MODES:
+            raise ValueError(f"mode must be one of {', '.join(SEARCH_MODES)}, got {self.mode!r}")
+        if not 1.0 <= self.region_cost <= 100000.0:
+            raise ValueError(f"region_cost must lie in [1, 100000], got {self.region_cost}")
+        if self.region_radius_m < 0:
+            raise ValueError(f"region_radius_m must be >= 0, got {self.region_radius_m}")
+
+
+@dataclass(frozen=True)
+class GlobalPlannerConfig:
+    """The whole global planner.
+
+    Attributes:
+        robot_radius_m: radius of the robots' disc [m].
+        safety_margin_m: extra clearance added to the radius [m].
+        comm_radius_m: communication radius R of the neighbour sets [m].
+        workers: threads planning robots of a fleet at once (the search releases the GIL).
+    """
+
+    robot_radius_m: float = 0.35
+    safety_margin_m: float = 0.0
+    comm_radius_m: float = 1.5
+    workers: int = 1
+    ags: AgsConfig = field(default_factory=AgsConfig)
+    fit: FitConfig = field(default_factory=FitConfig)
+    replan: ReplanConfig = field(default_factory=ReplanConfig)
+
+    def validate(self) -> None:
+        """Raise ValueError on cross-field nonsense."""
+        if self.robot_radius_m <= 0:
+            raise ValueError(f"robot_radius_m must be > 0, got {self.robot_radius_m}")
+        if self.safety_margin_m < 0:
+            raise ValueError(f"safety_margin_m must be >= 0, got {self.safety_margin_m}")
+        if self.comm_radius_m <= 0:
+            raise ValueError(f"comm_radius_m must be > 0, got {self.comm_radius_m}")
+        if not 1 <= self.workers <= 64:
+            raise ValueError(f"workers must lie in [1, 64], got {self.workers}")
+        self.ags.validate()
+        self.fit.validate()
+        self.replan.validate()

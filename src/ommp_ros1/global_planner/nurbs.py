@@ -1,0 +1,240 @@
+"""Clamped NURBS fitting of an AGS path, with continuous collision checking (Section III.C).
+
+The fit points are cells of the AGS path (its turning points and both ends, the
+exact start and goal in place of their cells' centres). They are the control
+points of a clamped NURBS curve (``scipy.interpolate.BSpline`` on homogeneous
+coordinates, chord-length knot averaging), so the curve stays in the convex hull of
+nearby fit points and ends exactly at start and goal. The fit parameter of a fit
+point is its Greville abscissa; every span between consecutive fit parameters is
+checked against the configuration space by ``GridChecker``. Where a span collides,
+the AGS path point halfway (by index) between its two fit points becomes a new fit
+point and the curve is refitted; with more fit points the curve follows the
+collision-free AGS polyline ever closer. After ``max_rounds`` rounds the fit fails
+with ``FitError``.
+
+``fit_path`` returns a ``Curve`` sampled at <= ``sample_spacing_m`` with heading,
+signed curvature and arc length.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, List, Optional, Sequence, Tuple
+
+import numpy as np
+from scipy.interpolate import BSpline
+
+from ..errors import FitError
+from .config import FitConfig
+
+WorldToCell = Callable[[np.ndarray, np.ndarray], Tuple[np.ndarray, np.ndarray]]
+
+
+@dataclass(frozen=True)
+class Curve:
+    """A fitted curve, sampled.
+
+    Attributes:
+        xy: float (n, 2) points [m]; xy[0] is the start, xy[-1] the goal.
+        yaw: float (n,) tangent heading [rad].
+        curvature: float (n,) signed curvature [1/m] (positive = turning left).
+        s: float (n,) arc length from the start [m].
+        fit_points: number of fit (control) points of the final curve.
+        rounds: fitting rounds used (1 = the first fit was collision-free).
+    """
+
+    xy: np.ndarray
+    yaw: np.ndarray
+    curvature: np.ndarray
+    s: np.ndarray
+    fit_points: int
+    rounds: int
+
+    @property
+    def length_m(self) -> float:
+        """Arc length of the whole curve [m]."""
+        return float(self.s[-1])
+
+
+class GridChecker:
+    """Continuous collision test of densely sampled curves against a free-cell mask.
+
+    Every sample's cell must be free, and where two consecutive samples lie in
+    diagonal neighbours both cells between them must be free too: with samples
+    closer than half a cell this visits every cell the curve crosses.
+
+    Args:
+        free: bool (height, width), True where the robot's centre may be.
+        world_to_cell: maps x, y arrays [m] to row, col integer arrays.
+    """
+
+    def __init__(self, free: np.ndarray, world_to_cell: WorldToCell) -> None:
+        self.free = free
+        self.world_to_cell = world_to_cell
+
+    def _free_at(self, row: np.ndarray, col: np.ndarray) -> np.ndarray:
+        h, w = self.free.shape
+        inside = (row >= 0) & (row < h) & (col >= 0) & (col < w)
+        out = np.zeros(row.shape, dtype=bool)
+        out[inside] = self.free[row[inside], col[inside]]
+        return out
+
+    def hits(self, xy: np.ndarray) -> np.ndarray:
+        """bool (m,): True where sample i, or the step from sample i-1 to i, meets a blocked cell."""
+        row, col = self.world_to_cell(xy[:, 0], xy[:, 1])
+        bad = ~self._free_at(row, col)
+        if len(xy) > 1:
+            corner = (row[1:] != row[:-1]) & (col[1:] != col[:-1])
+            side = ~self._free_at(row[:-1], col[1:]) | ~self._free_at(row[1:], col[:-1])
+            bad[1:] |= corner & side
+        return bad
+
+    def cell_of(self, point: np.ndarray) -> Tuple[int, int]:
+        """The (row, col) cell of one point [m]."""
+        row, col = self.world_to_cell(point[0:1], point[1:2])
+        return int(row[0]), int(col[0])
+
+
+def turning_indices(cells: np.ndarray) -> List[int]:
+    """Indices of a cell path's endpoints and of the cells where the step direction changes."""
+    n = len(cells)
+    if n < 3:
+        return list(range(n))
+    steps = np.diff(cells, axis=0)
+    turns = np.nonzero(np.any(steps[1:] != steps[:-1], axis=1))[0] + 1
+    return [0] + turns.tolist() + [n - 1]
+
+
+def _ensure_count(keys: List[int], wanted: int) -> List[int]:
+    """Bisect the widest index gaps until there are ``wanted`` keys (or no gap is left)."""
+    keys = sorted(set(keys))
+    while len(keys) < wanted:
+        gaps = np.diff(keys)
+        widest = int(np.argmax(gaps))
+        if gaps[widest] < 2:
+            break
+        keys.insert(widest + 1, keys[widest] + int(gaps[widest]) // 2)
+    return keys
+
+
+def _build(ctrl: np.ndarray, weights: np.ndarray, degree: int) -> Tuple[BSpline, np.ndarray]:
+    """Clamped NURBS through homogeneous coordinates; returns it and the Greville abscissae."""
+    k = min(degree, len(ctrl) - 1)
+    chord = np.linalg.norm(np.diff(ctrl, axis=0), axis=1)
+    u = np.concatenate([[0.0], np.cumsum(np.maximum(chord, 1e-9))])
+    u /= u[-1]
+    inner = [float(np.mean(u[j + 1: j + k + 1])) for j in range(len(ctrl) - k - 1)]
+    knots = np.concatenate([np.zeros(k + 1), inner, np.ones(k + 1)])
+    homogeneous = np.column_stack([ctrl * weights[:, None], weights])
+    spline = BSpline(knots, homogeneous, k)
+    greville = np.array([np.mean(knots[i + 1: i + k + 1]) for i in range(len(ctrl))])
+    return spline, greville
+
+
+def _points(spline: BSpline, u: np.ndarray) -> np.ndarray:
+    """Points of the rational curve at parameters ``u``."""
+    a = spline(u)
+    return a[:, :2] / a[:, 2:3]
+
+
+def _evaluate(spline: BSpline, u: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Points, first and second derivatives of the rational curve at parameters ``u``."""
+    a, a1 = spline(u), spline(u, nu=1)
+    a2 = spline(u, nu=2) if spline.k >= 2 else np.zeros_like(a)
+    w, w1, w2 = a[:, 2:3], a1[:, 2:3], a2[:, 2:3]
+    p = a[:, :2] / w
+    d1 = (a1[:, :2] - w1 * p) / w
+    d2 = (a2[:, :2] - 2.0 * w1 * d1 - w2 * p) / w
+    return p, d1, d2
+
+
+def _span_samples(spline: BSpline, ctrl: np.ndarray, greville: np.ndarray,
+                  step: float) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Sample every span [g_i, g_i+1] with gaps of at most 2 ``step`` [m].
+
+    A span starts with one sample per ``step`` of its control-polygon edge; a span
+    with a wider gap (uneven parameter speed) doubles its count until none is left,
+    so with ``step`` below a quarter cell no cell the curve crosses is skipped.
+    Returns parameters, points and span index of every sample.
+    """
+    chord = np.linalg.norm(np.diff(ctrl, axis=0), axis=1)
+    counts = np.maximum(np.ceil(chord / step).astype(int), 1)
+    for _ in range(8):
+        u = np.concatenate([np.linspace(greville[i], greville[i + 1], c, endpoint=False)
+                            for i, c in enumerate(counts)] + [greville[-1:]])
+        xy = _points(spline, u)
+        gaps = np.linalg.norm(np.diff(xy, axis=0), axis=1)
+        too_wide = np.zeros(len(counts), dtype=bool)
+        np.logical_or.at(too_wide, np.repeat(np.arange(len(counts)), counts), gaps > 2.0 * step)
+        if not too_wide.any():
+            break
+        counts = np.where(too_wide, counts * 2, counts)
+    span = np.concatenate([np.repeat(np.arange(len(counts)), counts), [len(counts) - 1]])
+    return u, xy, span
+
+
+def _refine(keys: List[int], bad_spans: Sequence[int]) -> List[int]:
+    """Add the path midpoint of each colliding span (or, if it has none, of its neighbours)."""
+    new = set()
+    for i in bad_spans:
+        for j in (i, i - 1, i + 1):
+            if 0 <= j < len(keys) - 1 and keys[j + 1] - keys[j] >= 2:
+                new.add((keys[j] + keys[j + 1]) // 2)
+                break
+    return sorted(set(keys) | new)
+
+
+def _resample(spline: BSpline, u_dense: np.ndarray, xy_dense: np.ndarray, spacing: float,
+              fit_points: int, rounds: int) -> Curve:
+    """Sample the curve uniformly in arc length at <= ``spacing`` [m]."""
+    ds = np.linalg.norm(np.diff(xy_dense, axis=0), axis=1)
+    s_dense = np.concatenate([[0.0], np.cumsum(ds)])
+    length = float(s_dense[-1])
+    n = max(int(math.ceil(length / (0.9 * spacing))) + 1, 2)
+    s = np.linspace(0.0, length, n)
+    keep = np.concatenate([[True], ds > 1e-12])
+    u = np.interp(s, s_dense[keep], u_dense[keep])
+    xy, d1, d2 = _evaluate(spline, u)
+    speed = np.linalg.norm(d1, axis=1)
+    yaw = np.arctan2(d1[:, 1], d1[:, 0])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        curvature = (d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]) / speed**3
+    curvature = np.where(speed > 1e-9, curvature, 0.0)
+    return Curve(xy=xy, yaw=yaw, curvature=curvature, s=s, fit_points=fit_points, rounds=rounds)
+
+
+def fit_path(polyline: np.ndarray, keys: List[int], checker: GridChecker, cfg: FitConfig,
+             check_step_m: float, robot: str = "", weights: Optional[np.ndarray] = None) -> Curve:
+    """Fit a collision-free clamped NURBS to a collision-free polyline.
+
+    Args:
+        polyline: float (n, 2) AGS path [m], exact start first and exact goal last.
+        keys: indices into ``polyline`` of the initial fit points (must include 0 and n-1).
+        checker: the configuration-space test.
+        cfg: degree, rounds, output spacing.
+        check_step_m: sampling step of the collision check [m] (below half a cell).
+        robot: robot id, for error messages.
+        weights: optional NURBS weight per polyline point (default 1).
+
+    Raises:
+        FitError: still colliding after ``cfg.max_rounds`` rounds, naming robot and cell.
+    """
+    weights = np.ones(len(polyline)) if weights is None else np.asarray(weights, dtype=float)
+    if len(polyline) == 1 or np.allclose(polyline[0], polyline[-1]) and len(polyline) == 2:
+        polyline = np.array([polyline[0], polyline[-1] + 1e-9])
+    keys = _ensure_count(list(keys), cfg.degree + 1)
+    for rounds in range(1, cfg.max_rounds + 1):
+        ctrl = polyline[keys]
+        spline, greville = _build(ctrl, weights[keys], cfg.degree)
+        u, xy, span = _span_samples(spline, ctrl, greville, check_step_m)
+        hit = checker.hits(xy)
+        if not hit.any():
+            return _resample(spline, u, xy, cfg.sample_spacing_m, len(keys), rounds)
+        refined = _refine(keys, np.unique(span[hit]).tolist())
+        if len(refined) == len(keys):
+            break
+        keys = refined
+    first = xy[np.argmax(hit)]
+    raise FitError(
+        f"robot {robot}: curve fitting still collides at cell {checker.cell_of(first)} "
+        f"after {rounds} round(s)", robot=robot, cell=checker.cell_of(first))

@@ -1,0 +1,216 @@
+"""The global planner facade (paper Algorithm 1): AGS + NURBS fitting for a whole fleet.
+
+Build ``GlobalPlanner(grid_map, config)`` once per map: it computes the
+configuration space (obstacles grown by the robot radius, the safety margin and
+half a cell diagonal, so that *every point* of a free cell, not only its centre,
+keeps the robot's disc off the obstacles) and the search graph's static parts.
+The object is immutable afterwards, so several threads may plan with it at once.
+
+- ``plan(robot, start, goal) -> GlobalPath`` plans one robot (raises a
+  ``PlannerError`` naming the robot and the cell);
+- ``plan_fleet(robots) -> {id: GlobalPath | PlannerError}`` plans every robot
+  and never lets one robot's failure stop the others;
+- ``replan(robot, position, goal, avoid_xy)`` is Algorithm 3's search and fit
+  with the given regions penalised (or closed); pair it with
+  ``replanning.choose_path`` for the travel-time choice.
+
+Poses are ``Pose2D`` or ``(x, y[, yaw])`` in the map frame [m, rad].
+"""
+from __future__ import annotations
+
+import math
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from typing import Dict, Iterable, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from ..errors import GoalOccupied, NoPathFound, OutsideMap, PlannerError, StartOccupied
+from ..gridmap import GridMap
+from .ags import GridSearch, augmented_search, coarsen_cost
+from .config import GlobalPlannerConfig
+from .nurbs import GridChecker, fit_path, turning_indices
+from .replanning import avoid_cost
+
+PoseLike = Union[Sequence[float], np.ndarray]
+
+
+@dataclass(frozen=True, eq=False)
+class GlobalPath:
+    """One robot's global path.
+
+    Attributes:
+        robot: robot id.
+        xy: float (n, 2) points [m], spaced <= the configured sample spacing;
+            xy[0] is the start, xy[-1] the goal.
+        yaw: float (n,) tangent heading [rad].
+        curvature: float (n,) signed curvature [1/m].
+        s: float (n,) arc length from the start [m].
+        weight: float (n,) remaining path length from each point [m] (the priority).
+        orders: every AGS order's path as float (n_k, 2) cell centres [m], order 1 first.
+        ags_s: time spent searching [s].
+        fit_s: time spent fitting [s].
+        fit_rounds: fitting rounds used.
+    """
+
+    robot: str
+    xy: np.ndarray
+    yaw: np.ndarray
+    curvature: np.ndarray
+    s: np.ndarray
+    weight: np.ndarray
+    orders: Tuple[np.ndarray, ...]
+    ags_s: float = 0.0
+    fit_s: float = 0.0
+    fit_rounds: int = 1
+
+    @property
+    def length_m(self) -> float:
+        """Length of the fitted path [m]."""
+        return float(self.s[-1])
+
+
+def _xy(pose: PoseLike) -> Tuple[float, float]:
+    x, y = float(pose[0]), float(pose[1])
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise ValueError(f"pose must be finite, got ({x}, {y})")
+    return x, y
+
+
+class GlobalPlanner:
+    """Plans collision-free, smooth global paths on one map.
+
+    Args:
+        grid_map: the occupancy grid.
+        config: planner parameters (defaults = the paper's).
+    """
+
+    def __init__(self, grid_map: GridMap, config: Optional[GlobalPlannerConfig] = None) -> None:
+        self.map = grid_map
+        self.config = config or GlobalPlannerConfig()
+        res = grid_map.resolution
+        self.inflation_m = self.config.robot_radius_m + self.config.safety_margin_m + res * math.sqrt(0.5)
+        self.free = ~grid_map.inflate(self.inflation_m)
+        weight = self.config.ags.heuristic_weight
+        self.grid = GridSearch(self.free, weight)
+        factor = self.config.ags.coarsen
+        self.coarse = GridSearch(coarsen_cost(self.grid.base_cost, factor) > 0, weight) if factor > 1 else None
+        self.checker = GridChecker(self.free, grid_map.world_to_cell)
+
+    def cell_of(self, robot: str, what: str, pose: PoseLike) -> Tuple[int, int]:
+        """The free cell of a start or goal.
+
+        Raises:
+            OutsideMap: the point lies off the map.
+            StartOccupied, GoalOccupied: its cell is an obstacle of the configuration space.
+        """
+        x, y = _xy(pose)
+        row, col = (int(v) for v in self.map.world_to_cell(x, y))
+        if not self.map.in_bounds(row, col):
+            raise OutsideMap(f"robot {robot}: {what} ({x:.3f}, {y:.3f}) m, cell ({row}, {col}), "
+                             f"is outside the map {self.map.source}", robot=robot, cell=(row, col))
+        if not self.free[row, col]:
+            kind = StartOccupied if what == "start" else GoalOccupied
+            raise kind(f"robot {robot}: {what} ({x:.3f}, {y:.3f}) m, cell ({row}, {col}), is in "
+                       f"collision (robot radius {self.config.robot_radius_m} m, inflated "
+                       f"{self.inflation_m:.3f} m)", robot=robot, cell=(row, col))
+        return row, col
+
+    def plan(self, robot: str, start: PoseLike, goal: PoseLike) -> GlobalPath:
+        """Plan one robot with AGS and fit its curve.
+
+        Raises:
+            OutsideMap, StartOccupied, GoalOccupied, NoPathFound, FitError.
+        """
+        return self._plan(robot, start, goal, None)
+
+    def replan(self, robot: str, position: PoseLike, goal: PoseLike,
+               avoid_xy: Optional[np.ndarray] = None) -> GlobalPath:
+        """Algorithm 3's search: plan from ``position`` with the regions around ``avoid_xy`` avoided.
+
+        Args:
+            avoid_xy: float (k, 2) points [m] other robots will occupy in the coming
+                horizon; cells within ``replan.region_radius_m`` of them cost
+                ``replan.region_cost`` (or are closed). The map is never changed:
+                the costs are a per-search copy, so nothing needs restoring.
+
+        Raises:
+            The errors of ``plan``; in ``closed`` mode NoPathFound when the regions
+            cut the robot off its goal.
+        """
+        start_cell = self.cell_of(robot, "start", position)
+        goal_cell = self.cell_of(robot, "goal", goal)
+        cost = avoid_cost(self.map, self.grid.base_cost, avoid_xy, self.config.replan,
+                          keep=(start_cell, goal_cell))
+        return self._plan(robot, position, goal, cost)
+
+    def plan_fleet(self, robots: Iterable) -> Dict[str, Union[GlobalPath, PlannerError]]:
+        """Plan every robot; a robot that cannot be planned maps to its PlannerError.
+
+        Args:
+            robots: items with ``id``, ``start``, ``goal`` attributes (``scenario.RobotSpec``)
+                or ``(id, start, goal)`` tuples.
+        """
+        items = [(r.id, r.start, r.goal) if hasattr(r, "id") else tuple(r) for r in robots]
+        ids = [str(item[0]) for item in items]
+        if len(set(ids)) != len(ids):
+            raise ValueError(f"robot ids must be unique, got {ids}")
+
+        def one(item: tuple) -> Union[GlobalPath, PlannerError]:
+            try:
+                return self.plan(str(item[0]), item[1], item[2])
+            except PlannerError as err:
+                return err
+
+        workers = min(self.config.workers, max(len(items), 1))
+        if workers <= 1:
+            results = [one(item) for item in items]
+        else:
+            with ThreadPoolExecutor(workers) as pool:
+                results = list(pool.map(one, items))
+        return dict(zip(ids, results))
+
+    def _plan(self, robot: str, start: PoseLike, goal: PoseLike,
+              cost: Optional[np.ndarray]) -> GlobalPath:
+        t0 = time.perf_counter()
+        start_cell = self.cell_of(robot, "start", start)
+        goal_cell = self.cell_of(robot, "goal", goal)
+        if not self.grid.connected(start_cell, goal_cell):
+            raise NoPathFound(f"robot {robot}: goal cell {goal_cell} cannot be reached from start "
+                              f"cell {start_cell}", robot=robot, cell=goal_cell)
+        paths, orders = self._search(start_cell, goal_cell, cost)
+        if not paths:
+            raise NoPathFound(f"robot {robot}: no path from start cell {start_cell} to goal cell "
+                              f"{goal_cell} avoiding the given regions", robot=robot, cell=goal_cell)
+        t1 = time.perf_counter()
+        polyline = orders[-1].copy()
+        polyline[0], polyline[-1] = _xy(start), _xy(goal)
+        if len(polyline) == 1:
+            polyline = np.array([_xy(start), _xy(goal)])
+        keys = turning_indices(paths[-1]) if len(paths[-1]) > 1 else [0, 1]
+        curve = fit_path(polyline, keys, self.checker, self.config.fit,
+                         self.config.fit.check_step_cells * self.map.resolution, robot)
+        t2 = time.perf_counter()
+        return GlobalPath(robot=robot, xy=curve.xy, yaw=curve.yaw, curvature=curve.curvature,
+                          s=curve.s, weight=curve.length_m - curve.s, orders=orders,
+                          ags_s=t1 - t0, fit_s=t2 - t1, fit_rounds=curve.rounds)
+
+    def _search(self, start: Tuple[int, int], goal: Tuple[int, int], cost: Optional[np.ndarray]):
+        """AGS on the coarse grid where both ends' blocks allow it, else on the full grid.
+
+        Returns the cell paths and, per order, their centres [m].
+        """
+        k = self.config.ags.coarsen
+        if self.coarse is not None:
+            cs, cg = (start[0] // k, start[1] // k), (goal[0] // k, goal[1] // k)
+            if self.coarse.connected(cs, cg):
+                ccost = None if cost is None else coarsen_cost(cost, k)
+                paths = augmented_search(self.coarse, cs, cg, self.config.ags,
+                                         self.map.resolution * k, ccost)
+                if paths:
+                    centre = (k - 1) / 2.0  # block centre in full-grid cell units
+                    return paths, tuple(np.column_stack(self.map.cell_to_world(
+                        p[:, 0] * k + centre, p[:, 1] * k + centre)) for p in paths)
+        paths = augmented_search(self.grid, start, goal, self.config.ags, self.map.resolution, cost)
+        return paths, tuple(np.column_stack(self.map.cell_to_world(p[:, 0], p[:, 1])) for p in paths)

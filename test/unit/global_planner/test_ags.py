@@ -1,0 +1,118 @@
+"""AGS: optimal octile order 1, no corner cutting, every order kept, penalised higher orders."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from scipy.sparse.csgraph import dijkstra
+
+from ommp_ros1.global_planner.ags import (GridSearch, augmented_search, coarsen_cost, octile_length,
+                                          penalty_mask, turning_points)
+from ommp_ros1.global_planner.config import AgsConfig
+
+from .conftest import RES, island_map, random_map, warehouse_map
+
+
+def _free(grid, radius=0.35):
+    return ~grid.inflate(radius + RES * math.sqrt(0.5))
+
+
+def _reference_length(free: np.ndarray, start, goal) -> float:
+    """Octile shortest path length [cells] without corner cutting, by scipy's Dijkstra."""
+    h, w = free.shape
+    idx = np.arange(h * w).reshape(h, w)
+    rows, cols, vals = [], [], []
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            if not (dr or dc):
+                continue
+            r0, r1, c0, c1 = max(0, -dr), h - max(0, dr), max(0, -dc), w - max(0, dc)
+            ok = free[r0:r1, c0:c1] & free[r0 + dr:r1 + dr, c0 + dc:c1 + dc]
+            if dr and dc:
+                ok &= free[r0 + dr:r1 + dr, c0:c1] & free[r0:r1, c0 + dc:c1 + dc]
+            src = idx[r0:r1, c0:c1][ok]
+            rows.append(src)
+            cols.append(src + dr * w + dc)
+            vals.append(np.full(src.size, math.sqrt(2.0) if dr and dc else 1.0))
+    graph = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                          shape=(h * w, h * w))
+    dist = dijkstra(graph, indices=start[0] * w + start[1])
+    return float(dist[goal[0] * w + goal[1]])
+
+
+def _assert_valid(path: np.ndarray, free: np.ndarray, start, goal) -> None:
+    assert tuple(path[0]) == tuple(start) and tuple(path[-1]) == tuple(goal)
+    assert free[path[:, 0], path[:, 1]].all()
+    steps = np.diff(path, axis=0)
+    assert np.abs(steps).max() == 1 and (np.abs(steps).sum(axis=1) > 0).all()
+    diag = np.nonzero(np.abs(steps).sum(axis=1) == 2)[0]
+    # no corner cutting: both cells beside a diagonal step are free
+    assert free[path[diag, 0] + steps[diag, 0], path[diag, 1]].all()
+    assert free[path[diag, 0], path[diag, 1] + steps[diag, 1]].all()
+
+
+@pytest.mark.parametrize("make", [island_map, warehouse_map, random_map])
+def test_order_one_is_optimal_octile_path(make):
+    free = _free(make())
+    grid = GridSearch(free)
+    start, goal = (20, 15), (free.shape[0] - 20, free.shape[1] - 15)
+    assert free[start] and free[goal]
+    path = grid.search(start, goal)
+    _assert_valid(path, free, start, goal)
+    assert octile_length(path) == pytest.approx(_reference_length(free, start, goal), rel=1e-3)
+
+
+def test_no_corner_cutting_between_two_blocked_cells():
+    free = np.ones((3, 3), bool)
+    free[0, 1] = free[1, 0] = False  # (0,0) -> (1,1) would cut between them
+    path = GridSearch(free).search((0, 0), (1, 1))
+    assert path is None  # (0,0) is walled in: no legal step leaves it
+
+
+def test_unreachable_goal_gives_none_and_connected_is_false():
+    free = np.ones((10, 10), bool)
+    free[:, 5] = False
+    grid = GridSearch(free)
+    assert not grid.connected((1, 1), (1, 8))
+    assert grid.search((1, 1), (1, 8)) is None
+
+
+def test_turning_points_of_an_l_shaped_path():
+    path = np.array([[0, 0], [0, 1], [0, 2], [1, 3], [2, 3], [3, 3]])
+    assert turning_points(path).tolist() == [[0, 2], [1, 3]]
+    assert turning_points(path[:2]).shape == (0, 2)
+
+
+def test_penalty_mask_leaves_the_endpoints_out():
+    points = np.array([[5, 5], [0, 0]])
+    kernel = np.ones((3, 3), np.uint8)
+    mask = penalty_mask((10, 10), points, kernel, (0, 10, 0, 10), keep=[(0, 0)])
+    assert mask[5, 5] and mask[4, 6] and not mask[0, 0] and not mask[1, 1]
+
+
+def test_every_order_is_kept_and_higher_orders_avoid_lower_turning_points():
+    grid_map = island_map()
+    free = _free(grid_map)
+    grid = GridSearch(free)
+    start, goal = (20, 20), (100, 180)
+    cfg = AgsConfig(order=4)
+    paths = augmented_search(grid, start, goal, cfg, RES)
+    assert len(paths) == 4
+    for path in paths:
+        _assert_valid(path, free, start, goal)
+    # order 2 treats order 1's turning points as obstacles (where that leaves a way)
+    turns = {tuple(c) for c in turning_points(paths[0])}
+    assert turns and not turns & {tuple(c) for c in paths[1]}
+    assert len(augmented_search(grid, start, goal, AgsConfig(order=1), RES)) == 1
+
+
+def test_coarsen_cost_blocks_a_block_with_any_blocked_cell():
+    cost = np.ones((4, 5), np.int32)
+    cost[0, 0] = 0
+    cost[3, 3] = 7
+    out = coarsen_cost(cost, 2)
+    assert out.shape == (2, 3)
+    assert out[0, 0] == 0 and out[1, 1] == 7 and out[0, 1] == 1
+    assert (out[:, 2] == 0).all()  # padding column counts as blocked

@@ -1,0 +1,80 @@
+"""Replanning: regions avoided (penalised or closed), map untouched, the travel-time choice."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ommp_ros1.errors import NoPathFound
+from ommp_ros1.global_planner import GlobalPlanner, GlobalPlannerConfig, ReplanConfig
+from ommp_ros1.global_planner.replanning import avoid_cost, choose_path
+
+from .conftest import RADIUS_FREE, disc_clear, island_map
+
+START, GOAL = (1.0, 2.6), (9.0, 2.6)
+# A robot waiting in the lower gap beside the island blocks the short way.
+BLOCKER = np.array([[5.0, 1.0], [5.2, 1.0], [4.8, 1.0]])
+
+
+def _planner(**replan):
+    return GlobalPlanner(island_map(), GlobalPlannerConfig(replan=ReplanConfig(**replan)))
+
+
+def test_avoid_cost_marks_regions_and_keeps_endpoints_and_base():
+    planner = _planner()
+    base = planner.grid.base_cost
+    before = base.copy()
+    cost = avoid_cost(planner.map, base, np.array([[2.0, 1.0]]), planner.config.replan, keep=[(20, 40)])
+    assert np.array_equal(base, before)
+    assert cost[20, 40] == 1 and cost[20, 30] == 10000 and cost[20, 60] == 1
+    closed = avoid_cost(planner.map, base, np.array([[2.0, 1.0]]), ReplanConfig(mode="closed"))
+    assert closed[20, 40] == 0 and closed[20, 60] == 1
+    assert np.array_equal(avoid_cost(planner.map, base, None, planner.config.replan), base)
+
+
+@pytest.mark.parametrize("mode", ["penalty", "closed"])
+def test_replan_goes_around_the_blocked_region(mode):
+    planner = _planner(mode=mode)
+    old = planner.plan("r", START, GOAL)
+    new = planner.replan("r", START, GOAL, BLOCKER)
+    gap = np.linalg.norm(new.xy[:, None, :] - BLOCKER[None], axis=2).min()
+    assert np.linalg.norm(old.xy[:, None, :] - BLOCKER[None], axis=2).min() < 0.7
+    assert gap >= 0.7 - 0.05
+    assert new.xy[len(new.xy) // 2, 1] > 3.0  # it took the upper gap
+    assert disc_clear(planner.map, new.xy, RADIUS_FREE) >= RADIUS_FREE
+    assert np.allclose(new.xy[0], START) and np.allclose(new.xy[-1], GOAL)
+    # the planner's own map and costs are unchanged: a plain plan is as before
+    assert np.allclose(planner.plan("r", START, GOAL).xy, old.xy)
+
+
+def test_closed_regions_that_cut_the_way_raise_no_path_found():
+    wall = np.column_stack([np.full(60, 7.0), np.linspace(0.0, 6.0, 60)])
+    with pytest.raises(NoPathFound, match="robot r: no path"):
+        _planner(mode="closed").replan("r", START, GOAL, wall)
+
+
+def test_detour_wins_when_the_old_path_means_waiting():
+    planner = _planner()
+    old = planner.plan("r", START, GOAL)
+    new = planner.replan("r", START, GOAL, BLOCKER)
+    assert new.length_m > old.length_m
+    # 10 m passed in 10 s (1 m/s); the local plan waits 8 s to cover 1 m of the old path
+    choice = choose_path(10.0, 10.0, new.length_m, t_opti_s=8.0, remain_m=old.length_m, pred_m=1.0)
+    assert choice.use_new and choice.mean_speed_mps == pytest.approx(1.0)
+    assert choice.t_old_s == pytest.approx(8.0 + old.length_m - 1.0)
+
+
+def test_old_path_kept_when_the_wait_is_short():
+    planner = _planner()
+    old = planner.plan("r", START, GOAL)
+    new = planner.replan("r", START, GOAL, BLOCKER)
+    # the local plan covers 2 m of the old path in 2.5 s: barely slowed
+    choice = choose_path(10.0, 10.0, new.length_m, t_opti_s=2.5, remain_m=old.length_m, pred_m=2.0)
+    assert not choice.use_new and choice.t_new_s > choice.t_old_s
+
+
+def test_choice_needs_a_speed_and_sane_inputs():
+    assert choose_path(0.0, 0.0, 5.0, 1.0, 6.0, 1.0, v_ref_mps=0.5).t_new_s == pytest.approx(10.0)
+    with pytest.raises(ValueError, match="no mean speed"):
+        choose_path(0.0, 0.0, 5.0, 1.0, 6.0, 1.0)
+    with pytest.raises(ValueError, match="finite"):
+        choose_path(1.0, float("nan"), 5.0, 1.0, 6.0, 1.0)
