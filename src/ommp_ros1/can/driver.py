@@ -250,6 +250,17 @@ class BaseDriver:
             return OdometryReading(self._odom.pose, self._twist[0], self._twist[1],
                                    self._last_motion_stamp or 0.0)
 
+    def thread_cpu_s(self) -> Optional[float]:
+        """CPU time [s] the driver's own threads used so far (None where the OS cannot tell)."""
+        total = 0.0
+        try:
+            for thread in self._threads:
+                if thread.ident is not None and thread.is_alive():
+                    total += time.clock_gettime(time.pthread_getcpuclockid(thread.ident))
+        except (AttributeError, OSError):
+            return None
+        return total
+
     def status(self) -> DriverStatus:
         """A diagnostics snapshot (see :class:`DriverStatus`)."""
         now = time.perf_counter()
