@@ -32,8 +32,15 @@ catkin_install_python(PROGRAMS
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
 )
 
-install(DIRECTORY launch maps config drivers
+install(DIRECTORY launch maps config
   DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}
+)
+install(FILES drivers/agilex_v2.dbc
+  DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/drivers
+)
+# CAN bring-up scripts: `rosrun ommp_ros1 bringup_can0.sh` on an installed robot.
+install(PROGRAMS drivers/bringup_can0.sh drivers/bringup_vcan0.sh
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
 )
 
 if(CATKIN_ENABLE_TESTING)
