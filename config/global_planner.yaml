@@ -11,7 +11,7 @@ ags:
   max_detour: 0.05        # a higher order may be at most 5 % longer than order 1
   heuristic_weight: 1.0   # 1 = optimal A*
   window_margin_m: 3.0    # search window around start/goal (order 1) or order 1's path [m]
-  coarsen: 1              # search on coarsen x coarsen blocks (1 = every cell)
+  coarsen: 2              # search on 2 x 2 blocks (1 = every cell); fit and check on every cell
 fit:
   degree: 3               # clamped NURBS degree
   max_rounds: 12          # midpoint-insertion rounds before FitError

@@ -12,7 +12,8 @@ again with discs around the turning points of every lower order as virtual
 obstacles (or, where walls would cut the way, as cells of raised cost): the
 higher orders bend earlier and keep away from obstacle corners. An order whose
 path would be longer than ``1 + max_detour`` times order 1's keeps the previous
-order's path instead, so the safety corridor never turns into a long detour. Every order's
+order's path instead, so the safety corridor never turns into a long detour; so
+does an order whose path comes closer to an obstacle than the previous order's. Every order's
 path is returned; the corridor between order 1 and order N is part of the result.
 
 Cells are ``(row, col)`` pairs of the grid (row 0 = lowest y).
@@ -116,6 +117,13 @@ class GridSearch:
         return path.astype(np.int64) + np.array([r0, c0])
 
 
+def coarsen_min(values: np.ndarray, factor: int) -> np.ndarray:
+    """Smallest value of each ``factor`` x ``factor`` block (padding counts as 0)."""
+    h, w = values.shape
+    padded = np.pad(values, ((0, -h % factor), (0, -w % factor)), constant_values=0)
+    return padded.reshape(padded.shape[0] // factor, factor, padded.shape[1] // factor, factor).min(axis=(1, 3))
+
+
 def coarsen_cost(cost: np.ndarray, factor: int) -> np.ndarray:
     """Node costs of ``factor`` x ``factor`` blocks: the block's largest cost, 0 if any cell is 0.
 
@@ -198,7 +206,8 @@ def _higher_order(grid: GridSearch, start: Cell, goal: Cell, base: np.ndarray, m
 
 
 def augmented_search(grid: GridSearch, start: Cell, goal: Cell, cfg: AgsConfig,
-                     resolution: float, cost: Optional[np.ndarray] = None) -> List[np.ndarray]:
+                     resolution: float, cost: Optional[np.ndarray] = None,
+                     clearance: Optional[np.ndarray] = None) -> List[np.ndarray]:
     """Run AGS orders 1..``cfg.order`` from ``start`` to ``goal``.
 
     Args:
@@ -207,6 +216,9 @@ def augmented_search(grid: GridSearch, start: Cell, goal: Cell, cfg: AgsConfig,
         cfg: order, penalty radius and cost, search window margin.
         resolution: cell size [m], to convert the radii.
         cost: node costs to start from (e.g. with replanning regions); default base cost.
+        clearance: distance to obstacles [m] per cell of the grid; when given, an order
+            whose path comes closer to obstacles than the previous order's keeps the
+            previous path (bending away from one corner must not graze another).
 
     Returns:
         One cell path (n_k, 2) per order, order 1 first; empty if no path exists.
@@ -231,6 +243,9 @@ def augmented_search(grid: GridSearch, start: Cell, goal: Cell, cfg: AgsConfig,
             mask = penalty_mask(grid.shape, points, kernel, window, keep=(start, goal))
             path = _higher_order(grid, start, goal, base, mask, window,
                                  int(round(cfg.penalty_cost)), longest)
+        if path is not None and clearance is not None and (
+                clearance[path[:, 0], path[:, 1]].min() < clearance[paths[-1][:, 0], paths[-1][:, 1]].min()):
+            path = None
         if path is None:  # this order adds nothing: keep the previous one
             path = paths[-1]
         paths.append(path)

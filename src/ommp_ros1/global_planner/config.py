@@ -41,7 +41,7 @@ class AgsConfig:
     max_detour: float = 0.05
     heuristic_weight: float = 1.0
     window_margin_m: float = 3.0
-    coarsen: int = 1
+    coarsen: int = 2
 
     def validate(self) -> None:
         """Raise ValueError on values the search cannot use."""

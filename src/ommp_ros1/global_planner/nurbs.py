@@ -123,12 +123,20 @@ def _build(ctrl: np.ndarray, weights: np.ndarray, degree: int) -> Tuple[BSpline,
     chord = np.linalg.norm(np.diff(ctrl, axis=0), axis=1)
     u = np.concatenate([[0.0], np.cumsum(np.maximum(chord, 1e-9))])
     u /= u[-1]
-    inner = [float(np.mean(u[j + 1: j + k + 1])) for j in range(len(ctrl) - k - 1)]
+    inner = _window_means(u[1:-1], k)  # de Boor's knot averaging
     knots = np.concatenate([np.zeros(k + 1), inner, np.ones(k + 1)])
     homogeneous = np.column_stack([ctrl * weights[:, None], weights])
     spline = BSpline(knots, homogeneous, k)
-    greville = np.array([np.mean(knots[i + 1: i + k + 1]) for i in range(len(ctrl))])
+    greville = _window_means(knots[1:-1], k)
     return spline, greville
+
+
+def _window_means(values: np.ndarray, k: int) -> np.ndarray:
+    """Means of every run of ``k`` consecutive values (empty if fewer than k)."""
+    if len(values) < k:
+        return np.empty(0)
+    total = np.concatenate([[0.0], np.cumsum(values)])
+    return (total[k:] - total[:-k]) / k
 
 
 def _points(spline: BSpline, u: np.ndarray) -> np.ndarray:
@@ -160,17 +168,17 @@ def _span_samples(spline: BSpline, ctrl: np.ndarray, greville: np.ndarray,
     chord = np.linalg.norm(np.diff(ctrl, axis=0), axis=1)
     counts = np.maximum(np.ceil(chord / step).astype(int), 1)
     for _ in range(8):
-        u = np.concatenate([np.linspace(greville[i], greville[i + 1], c, endpoint=False)
-                            for i, c in enumerate(counts)] + [greville[-1:]])
+        span = np.repeat(np.arange(len(counts)), counts)
+        first = np.cumsum(counts) - counts
+        frac = (np.arange(len(span)) - first[span]) / counts[span]
+        u = np.append(greville[span] + frac * np.diff(greville)[span], greville[-1])
         xy = _points(spline, u)
         gaps = np.linalg.norm(np.diff(xy, axis=0), axis=1)
-        too_wide = np.zeros(len(counts), dtype=bool)
-        np.logical_or.at(too_wide, np.repeat(np.arange(len(counts)), counts), gaps > 2.0 * step)
+        too_wide = np.bincount(span, weights=gaps > 2.0 * step, minlength=len(counts)) > 0
         if not too_wide.any():
             break
         counts = np.where(too_wide, counts * 2, counts)
-    span = np.concatenate([np.repeat(np.arange(len(counts)), counts), [len(counts) - 1]])
-    return u, xy, span
+    return u, xy, np.append(span, len(counts) - 1)
 
 
 def _refine(keys: List[int], bad_spans: Sequence[int]) -> List[int]:

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..errors import GoalOccupied, NoPathFound, OutsideMap, PlannerError, StartOccupied
 from ..gridmap import GridMap
-from .ags import GridSearch, augmented_search, coarsen_cost
+from .ags import GridSearch, augmented_search, coarsen_cost, coarsen_min
 from .config import GlobalPlannerConfig
 from .nurbs import GridChecker, fit_path, turning_indices
 from .replanning import avoid_cost
@@ -96,6 +96,8 @@ class GlobalPlanner:
         self.grid = GridSearch(self.free, weight)
         factor = self.config.ags.coarsen
         self.coarse = GridSearch(coarsen_cost(self.grid.base_cost, factor) > 0, weight) if factor > 1 else None
+        self.clearance = grid_map.clearance
+        self.coarse_clearance = coarsen_min(self.clearance, factor) if factor > 1 else None
         self.checker = GridChecker(self.free, grid_map.world_to_cell)
 
     def cell_of(self, robot: str, what: str, pose: PoseLike) -> Tuple[int, int]:
@@ -207,10 +209,11 @@ class GlobalPlanner:
             if self.coarse.connected(cs, cg):
                 ccost = None if cost is None else coarsen_cost(cost, k)
                 paths = augmented_search(self.coarse, cs, cg, self.config.ags,
-                                         self.map.resolution * k, ccost)
+                                         self.map.resolution * k, ccost, self.coarse_clearance)
                 if paths:
                     centre = (k - 1) / 2.0  # block centre in full-grid cell units
                     return paths, tuple(np.column_stack(self.map.cell_to_world(
                         p[:, 0] * k + centre, p[:, 1] * k + centre)) for p in paths)
-        paths = augmented_search(self.grid, start, goal, self.config.ags, self.map.resolution, cost)
+        paths = augmented_search(self.grid, start, goal, self.config.ags, self.map.resolution, cost,
+                                 self.clearance)
         return paths, tuple(np.column_stack(self.map.cell_to_world(p[:, 0], p[:, 1])) for p in paths)
