@@ -44,7 +44,8 @@ import can
 from . import codec
 from . import frames as fr
 from .config import DriverConfig
-from .odometry import Odometry, Pose2D
+from ..geometry import Pose2D
+from .odometry import Odometry
 
 _LOG = logging.getLogger(__name__)
 _RECV_TIMEOUT_S = 0.05

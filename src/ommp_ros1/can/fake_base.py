@@ -34,7 +34,7 @@ import can
 from . import codec
 from . import frames as fr
 from .config import FakeBaseConfig
-from .odometry import Pose2D
+from ..geometry import Pose2D
 
 _LOG = logging.getLogger(__name__)
 _RECV_TIMEOUT_S = 0.05

@@ -14,17 +14,9 @@ exact for a constant-curvature step.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Optional, Tuple
 
-
-@dataclass(frozen=True)
-class Pose2D:
-    """x, y [m] and yaw [rad, in (-pi, pi]] in the odometry frame."""
-
-    x: float = 0.0
-    y: float = 0.0
-    yaw: float = 0.0
+from ..geometry import Pose2D
 
 
 class Odometry:
@@ -46,7 +38,7 @@ class Odometry:
 
     @property
     def pose(self) -> Pose2D:
-        """The current pose estimate."""
+        """The current pose estimate (yaw in (-pi, pi])."""
         return Pose2D(self._x, self._y, self._yaw)
 
     def add_twist(self, linear: float, angular: float, dt: float) -> None:
@@ -66,7 +58,7 @@ class Odometry:
             return
         self._step(0.5 * (d_left + d_right), (d_right - d_left) / self._track)
 
-    def reset(self, pose: Pose2D = Pose2D()) -> None:
+    def reset(self, pose: Pose2D = Pose2D(0.0, 0.0, 0.0)) -> None:
         """Set the pose; the next wheel distances become the new baseline."""
         self._x, self._y, self._yaw = pose.x, pose.y, pose.yaw
         self._wheels = None

@@ -63,7 +63,9 @@ def test_obeys_commands_within_its_acceleration_limit(base, host):
     wait_for(lambda: base.state().control_mode == fr.MODE_CAN)
     start = time.monotonic()
     command(host, 1.0, 0.0, 0.2)
-    limit = BASE_MODELS["scout_mini"].max_linear_accel_mps2 * (time.monotonic() - start)
+    # one sim tick of slack: a command arriving mid-tick acts over the whole tick
+    elapsed = time.monotonic() - start + 1.0 / FakeBaseConfig().sim_rate_hz
+    limit = BASE_MODELS["scout_mini"].max_linear_accel_mps2 * elapsed
     assert 0.0 < base.state().actual[0] <= limit + 1e-9
     command(host, 1.0, 0.0, 0.6)
     assert base.state().actual[0] == pytest.approx(1.0)
