@@ -1,0 +1,216 @@
+"""``fleet_spawner``: start one ``robot.launch`` per robot of a scenario, and watch them.
+
+roslaunch XML cannot loop over a robots file, so this node reads the scenario,
+writes one ``<include file="robot.launch">`` per robot (inside the spawner's own
+namespace, so two fleets on one master never mix) and runs them all through the
+roslaunch Python API. It then reports, per robot, whether it came up (its
+``state`` topic publishes within ``~startup_timeout_s``) and any of its
+processes that died, with the exit code, on ``/diagnostics`` and in the log.
+A dead robot is left stopped (its driver's watchdog zeroes the base); the
+others go on.
+
+Parameters:
+    ~scenario (str) | ~map (str) + ~robots_file (str): the fleet; ~robots_count
+        (int, 0 = all) keeps the first N robots.
+    ~robot_launch (str): the per-robot launch file (default: the package's robot.launch).
+    ~robot_args (dict): extra ``<arg>`` values for every robot (sim, model, can_port, ...).
+    ~startup_timeout_s (float, 60): how long a robot may take to publish ``state``.
+Publishes:
+    /diagnostics (diagnostic_msgs/DiagnosticArray): one status per robot, 1 Hz.
+"""
+from __future__ import annotations
+
+import os
+import sys
+import threading
+from pathlib import Path
+from typing import Any, Dict, List, Mapping, Sequence, Tuple
+from xml.sax.saxutils import quoteattr
+
+import roslaunch
+import roslaunch.parent
+import roslaunch.pmon
+import roslaunch.rlutil
+import rospy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+from ..errors import ScenarioError
+from ..geometry import Pose2D
+from ..scenario import RobotSpec, load_named, load_robots, load_scenario
+from . import logbridge
+
+
+def fleet_robots() -> Tuple[List[RobotSpec], float]:
+    """The fleet's robots and radius [m] from this node's private parameters.
+
+    ``~robots`` (a list of ids) wins; else ``~robots_file`` (checked against
+    ``~map`` when given); else the shipped ``~scenario``. ``~robots_count`` keeps
+    the first N.
+
+    Raises:
+        ScenarioError: no fleet given, a bad file, or a count larger than the fleet.
+    """
+    count = int(rospy.get_param("~robots_count", 0)) or None
+    ids = rospy.get_param("~robots", None)
+    if isinstance(ids, list) and ids:
+        robots = [RobotSpec(str(i), Pose2D(0.0, 0.0), Pose2D(0.0, 0.0)) for i in ids]
+        return robots[:count] if count else robots, float(rospy.get_param("~robot_radius", 0.35))
+    robots_file = rospy.get_param("~robots_file", "") or ""
+    map_file = rospy.get_param("~map", "") or ""
+    name = rospy.get_param("~scenario", "") or ""
+    if robots_file and map_file:
+        scenario = load_scenario(map_file, robots_file, robots_count=count)
+    elif robots_file:
+        robots, radius = load_robots(robots_file)
+        return _first(robots, count, robots_file), radius
+    elif name:
+        scenario = load_named(name, count)
+    else:
+        raise ScenarioError(f"{rospy.get_name()}: set ~robots, ~robots_file (with ~map) or ~scenario")
+    return list(scenario.robots), scenario.robot_radius
+
+
+def _first(robots: List[RobotSpec], count, where: str) -> List[RobotSpec]:
+    if count and not 1 <= count <= len(robots):
+        raise ScenarioError(f"{where}: asked for {count} robots, the file has {len(robots)}")
+    return robots[:count] if count else robots
+
+
+def robot_launch_xml(robot: RobotSpec, namespace: str, launch_file: str,
+                     extra: Mapping[str, Any]) -> str:
+    """The launch XML that starts ``robot_launch`` for one robot inside ``namespace``.
+
+    Args:
+        robot: the robot (its id and start pose become the id, x, y, yaw args).
+        namespace: the fleet's namespace (``/`` or ``/fleet_a/``).
+        launch_file: path of robot.launch.
+        extra: more ``<arg>`` values (strings, numbers or booleans).
+    """
+    args = {"id": robot.id, "x": f"{robot.start.x:.6g}", "y": f"{robot.start.y:.6g}",
+            "yaw": f"{robot.start.yaw:.6g}"}
+    for key, value in extra.items():
+        args[str(key)] = str(value).lower() if isinstance(value, bool) else str(value)
+    lines = [f"    <arg name={quoteattr(k)} value={quoteattr(v)}/>" for k, v in args.items()]
+    return ("<launch>\n"
+            f"  <group ns={quoteattr(namespace)}>\n"
+            f"  <include file={quoteattr(launch_file)}>\n" + "\n".join(lines) + "\n"
+            "  </include>\n  </group>\n</launch>\n")
+
+
+def robot_of(process_name: str, ids: Sequence[str], namespace: str) -> str:
+    """The robot id a roslaunch process name (``fleet_a/r3/local_planner-2``) belongs to, or ''."""
+    prefix = namespace.strip("/")
+    name = process_name.strip("/")
+    if prefix and name.startswith(prefix + "/"):
+        name = name[len(prefix) + 1:]
+    head = name.split("/", 1)[0]
+    return head if head in ids and "/" in name else ""
+
+
+class FleetWatch(roslaunch.pmon.ProcessListener):
+    """Per-robot health: came up (state seen), and which processes died with which code."""
+
+    def __init__(self, ids: Sequence[str], namespace: str) -> None:
+        self.ids, self.namespace = list(ids), namespace
+        self.lock = threading.Lock()
+        self.up: Dict[str, bool] = {rid: False for rid in ids}
+        self.dead: Dict[str, List[str]] = {rid: [] for rid in ids}
+
+    def process_died(self, process_name: str, exit_code) -> None:
+        """roslaunch's callback: log which robot lost which node."""
+        rid = robot_of(process_name, self.ids, self.namespace)
+        node = process_name.rsplit("/", 1)[-1].rsplit("-", 1)[0]
+        why = f"{node} exited with code {exit_code}"
+        if rid:
+            with self.lock:
+                self.dead[rid].append(why)
+            rospy.logerr("fleet_spawner: robot %s: %s; the robot is stopped, the others go on", rid, why)
+        else:
+            rospy.logwarn("fleet_spawner: %s exited with code %s", process_name, exit_code)
+
+    def saw_state(self, rid: str) -> None:
+        """Mark a robot as up (its state topic published)."""
+        with self.lock:
+            if not self.up[rid]:
+                rospy.loginfo("fleet_spawner: robot %s is up", rid)
+            self.up[rid] = True
+
+    def diagnostics(self, stamp: rospy.Time, waited_s: float, timeout_s: float) -> DiagnosticArray:
+        """One DiagnosticStatus per robot: OK, starting, or ERROR with the reason."""
+        array = DiagnosticArray()
+        array.header.stamp = stamp
+        with self.lock:
+            for rid in self.ids:
+                status = DiagnosticStatus(name=f"fleet_spawner: {self.namespace}{rid}", hardware_id=rid)
+                if self.dead[rid]:
+                    status.level, status.message = DiagnosticStatus.ERROR, "; ".join(self.dead[rid])
+                elif self.up[rid]:
+                    status.level, status.message = DiagnosticStatus.OK, "running"
+                elif waited_s > timeout_s:
+                    status.level = DiagnosticStatus.ERROR
+                    status.message = f"no state within {timeout_s:.0f} s"
+                else:
+                    status.level, status.message = DiagnosticStatus.OK, "starting"
+                status.values = [KeyValue(key="up", value=str(self.up[rid]))]
+                array.status.append(status)
+        return array
+
+
+def _default_launch() -> str:
+    here = Path(__file__).resolve().parents[3] / "launch" / "robot.launch"
+    if here.is_file():
+        return str(here)
+    import rospkg
+    return os.path.join(rospkg.RosPack().get_path("ommp_ros1"), "launch", "robot.launch")
+
+
+def _watch_states(watch: FleetWatch, ids: Sequence[str]) -> list:
+    from ommp_ros1.msg import RobotState
+    return [rospy.Subscriber(f"{rid}/state", RobotState, lambda _m, r=rid: watch.saw_state(r),
+                             queue_size=1) for rid in ids]
+
+
+def main() -> None:
+    """Run the node."""
+    rospy.init_node("fleet_spawner")
+    logbridge.attach()
+    try:
+        robots, _radius = fleet_robots()
+    except ScenarioError as err:
+        rospy.logfatal("fleet_spawner: %s", err)
+        sys.exit(1)
+    launch_file = rospy.get_param("~robot_launch", "") or _default_launch()
+    extra = rospy.get_param("~robot_args", {}) or {}
+    timeout_s = float(rospy.get_param("~startup_timeout_s", 60.0))
+    namespace = rospy.get_namespace()
+    ids = [r.id for r in robots]
+    watch = FleetWatch(ids, namespace)
+    xml = [robot_launch_xml(r, namespace, launch_file, extra) for r in robots]
+    uuid = roslaunch.rlutil.get_or_generate_uuid(None, False)
+    roslaunch.configure_logging(uuid)
+    parent = roslaunch.parent.ROSLaunchParent(uuid, [], roslaunch_strs=xml, process_listeners=[watch],
+                                              show_summary=False)
+    subs = _watch_states(watch, ids)
+    diag = rospy.Publisher("/diagnostics", DiagnosticArray, queue_size=5)
+    parent.start()
+    rospy.loginfo("fleet_spawner: started %d robots (%s) in %s from %s", len(ids), ", ".join(ids),
+                  namespace, launch_file)
+    rospy.on_shutdown(parent.shutdown)
+    start = rospy.get_time()
+    reported = set()
+    rate = rospy.Rate(1.0)
+    while not rospy.is_shutdown():
+        waited = rospy.get_time() - start
+        diag.publish(watch.diagnostics(rospy.Time.now(), waited, timeout_s))
+        for rid in ids:
+            if waited > timeout_s and not watch.up[rid] and rid not in reported:
+                reported.add(rid)
+                rospy.logerr("fleet_spawner: robot %s did not come up: no %s within %.0f s%s", rid,
+                             rospy.resolve_name(f"{rid}/state"), timeout_s,
+                             f" ({'; '.join(watch.dead[rid])})" if watch.dead[rid] else "")
+        parent.spin_once()  # roslaunch jobs that must run on the main thread
+        try:
+            rate.sleep()
+        except rospy.ROSInterruptException:
+            break
+    del subs
