@@ -29,6 +29,9 @@ catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs nav_msgs)
 
 catkin_install_python(PROGRAMS
   nodes/map_node
+  nodes/fleet_viz
+  nodes/fleet_spawner
+  nodes/move_base_server
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
 )
 
