@@ -1,0 +1,317 @@
+"""The fleet in deterministic lockstep on simulated time (the core of ``python -m ommp_ros1 sim``).
+
+At t = 0 the global planner plans every robot (AGS + NURBS). Then time advances
+in command periods (5 ms at 200 Hz); every solve period (50 ms at 20 Hz):
+
+1. replan answers requested in the previous period arrive: the global planner
+   searches around the regions the higher-priority neighbours will occupy and
+   the travel-time choice (Algorithm 3) decides whether the robot takes the
+   new path;
+2. arrivals, progress (``deadlock.py``) and the stop conditions are checked;
+3. every driving robot runs its own local planner on its exact state, seeing
+   only the neighbours within R (the global planner's ``DistanceTable``) and
+   their trajectories as published ``message_delay_periods`` periods earlier,
+   as over ROS; a raised replan flag becomes a request to the global planner.
+
+Between solves, each robot's ``WheelCommandSource`` gives the 200 Hz wheel
+commands and its ``Plant`` follows them within the wheel limits. Nothing
+depends on wall-clock time except the solve-time figures, so a run repeats
+exactly (up to the NLP solver's own determinism).
+
+Arrived robots park and are published as fixed obstacles that everyone goes
+around. ``--priority id`` replaces the paper's weights by a fixed order by
+position in the robots file; the fleet does it by rewriting the weights a
+robot sees relative to its own (see ``_view``).
+"""
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections import deque
+from dataclasses import dataclass, field, replace
+from typing import Callable, Deque, Dict, List, Optional
+
+import numpy as np
+
+from ..errors import OmmpError, PlannerError
+from ..global_planner import DistanceTable, GlobalPlanner, GlobalPlannerConfig, choose_path
+from ..local_planner import (SOLVED, LocalPlanner, LocalPlannerConfig, TrajectoryObstacle,
+                             WheelCommandSource, outranks)
+from ..scenario import Scenario
+from .config import SimConfig
+from .deadlock import ProgressField, StallMonitor
+from .metrics import SafetyMonitor, polyline_length
+from .output import TrajectoryWriter
+from .plant import Plant
+from .robot import ReplanEvent, SimRobot
+
+LOG = logging.getLogger(__name__)
+_RANK_GAP_M = 1.0e6  # weight offset that makes the fixed order win every comparison [m]
+_KDTREE_FROM = 64  # fleets this large use the k-d tree neighbour query
+
+
+@dataclass
+class SimResult:
+    """Everything a finished (or stopped) run knows."""
+
+    scenario: Scenario
+    robots: List[SimRobot]
+    end_time_s: float
+    stop_reason: str
+    deadlock: Optional[dict]
+    events: List[ReplanEvent]
+    safety: SafetyMonitor
+    plan_wall_s: float
+    wall_s: float
+    sample_times: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    samples: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 5)))
+    separation: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+
+class Fleet:
+    """A scenario set up for a run (see module doc).
+
+    Args:
+        scenario: map and robots.
+        config: simulator settings.
+        global_config, local_config: planner settings (their robot radius is
+            replaced by the scenario's).
+        starts: optional start poses replacing the scenario's (perturbed starts).
+    """
+
+    def __init__(self, scenario: Scenario, config: Optional[SimConfig] = None,
+                 global_config: Optional[GlobalPlannerConfig] = None,
+                 local_config: Optional[LocalPlannerConfig] = None) -> None:
+        self.scenario, self.config = scenario, config or SimConfig()
+        radius = scenario.robot_radius
+        self.global_config = replace(global_config or GlobalPlannerConfig(), robot_radius_m=radius)
+        lcfg = local_config or LocalPlannerConfig()
+        self.local_config = replace(lcfg, model=replace(lcfg.model, robot_radius_m=radius))
+        self.control_dt = 1.0 / self.local_config.horizon.control_hz
+        self.ticks_per_solve = int(round(self.local_config.horizon.control_hz / self.local_config.horizon.solve_hz))
+        self.ticks_per_sample = max(1, int(math.floor(self.config.sample_period_s / self.control_dt + 1e-9)))
+        self.robots = [self._robot(i, spec) for i, spec in enumerate(scenario.robots)]
+        self.by_id = {r.id: r for r in self.robots}
+        comm = self.config.comm_radius_m or self.local_config.barrier.radius_m
+        method = "kdtree" if len(self.robots) >= _KDTREE_FROM else "table"
+        self.table = DistanceTable([r.id for r in self.robots], radius=comm, method=method)
+        self.global_planner = GlobalPlanner(scenario.map, self.global_config)
+        self.progress = ProgressField(scenario.map, radius, self.config.progress_cell_m,
+                                      {r.id: (r.spec.goal.x, r.spec.goal.y) for r in self.robots})
+        self.stall = StallMonitor(self.config.stall_time_s, self.config.progress_min_m)
+        self.safety = SafetyMonitor([r.id for r in self.robots], radius, scenario.map)
+        self.events: List[ReplanEvent] = []
+        self.now = 0.0
+        self._tick = 0
+        self._history: Deque[Dict[str, TrajectoryObstacle]] = deque(maxlen=max(1, self.config.message_delay_periods))
+        self._pending: Dict[str, str] = {}
+        self.policy = None  # an optional yielding rule (deadlock.Yielding), set by the caller
+
+    def _robot(self, index: int, spec) -> SimRobot:
+        lim = self.local_config.limits
+        state = np.array([spec.start.x, spec.start.y, 0.0, 0.0, spec.start.yaw])
+        plant = Plant(self.local_config.model, lim, state, tolerance=self.config.limit_tolerance)
+        return SimRobot(spec, index, plant, LocalPlanner(self.local_config, self.scenario.map, spec.id),
+                        WheelCommandSource(self.local_config))
+
+    # ---- the run ------------------------------------------------------------------
+    def plan_all(self) -> List[str]:
+        """Global plans for every robot at t = 0; returns the messages of robots that failed."""
+        failures = []
+        for rid, result in self.global_planner.plan_fleet(r.spec for r in self.robots).items():
+            robot = self.by_id[rid]
+            if isinstance(result, PlannerError):
+                robot.plan_error = str(result)
+                failures.append(str(result))
+                continue
+            robot.follow(result)
+            robot.path_length_m = result.length_m
+            robot.shortest_m = min(result.length_m, polyline_length(result.orders[0]))
+        return failures
+
+    def run(self, writer: Optional[TrajectoryWriter] = None,
+            on_cycle: Optional[Callable[[float, int], None]] = None) -> SimResult:
+        """Plan, then simulate until every robot arrived, the fleet is stuck, or max time.
+
+        Args:
+            writer: receives every sample (trajectories.csv); None keeps none.
+            on_cycle: called every solve period with (simulated time [s], robots arrived).
+        """
+        wall0 = time.perf_counter()
+        failures = self.plan_all()
+        plan_wall = time.perf_counter() - wall0
+        separation: List[float] = []
+        deadlock, reason = None, ""
+        try:
+            while True:
+                if self._tick % self.ticks_per_sample == 0:
+                    self._sample(writer, separation)
+                if self._tick % self.ticks_per_solve == 0:
+                    reason, deadlock = self._solve_period()
+                    if on_cycle is not None:
+                        on_cycle(self.now, sum(r.arrived_at is not None for r in self.robots))
+                    if reason:
+                        break
+                self._drive()
+        except OmmpError as err:
+            reason = f"error at t = {self.now:.2f} s: {err}"
+            LOG.error("%s", reason)
+        except KeyboardInterrupt:
+            reason = f"interrupted at t = {self.now:.2f} s"
+        if failures:
+            reason = "; ".join(["not every robot could be planned: " + " | ".join(failures), reason])
+        times, states = writer.arrays() if writer is not None else (np.zeros(0), np.zeros((0, 0, 5)))
+        return SimResult(self.scenario, self.robots, self.now, reason, deadlock, self.events, self.safety,
+                         plan_wall, time.perf_counter() - wall0, times, states, np.array(separation))
+
+    def _sample(self, writer: Optional[TrajectoryWriter], separation: List[float]) -> None:
+        window = self.safety.take_window()
+        if self._tick > 0:
+            separation.append(window)
+        if writer is not None:
+            writer.write(self.now, np.array([r.plant.state for r in self.robots]))
+
+    def _drive(self) -> None:
+        """One command period: every base follows its wheel command."""
+        for robot in self.robots:
+            vr, vl = robot.source.command(self.now)
+            robot.plant.step(vr, vl, self.control_dt)
+        self._tick += 1
+        self.now = self._tick * self.control_dt
+        self.safety.tick(self.now, np.array([r.xy for r in self.robots]))
+
+    def _solve_period(self):
+        """Steps 1-3 of the module doc; returns (stop reason or "", deadlock or None)."""
+        self._answer_replans()
+        self._check_arrivals()
+        active = [r.id for r in self.robots if r.active]
+        for rid in active:
+            robot = self.by_id[rid]
+            self.stall.update(self.now, rid, self.progress.distance(rid, *robot.xy))
+        if not active:
+            return "all robots arrived" if all(r.arrived_at is not None for r in self.robots) \
+                else "every planned robot arrived", None
+        if self.stall.deadlocked(self.now, active):
+            return "deadlock", self._deadlock_report(active)
+        if self.now >= self.config.max_time_s - 1e-9:
+            return f"max time {self.config.max_time_s:g} s reached", None
+        self._plan_cycle()
+        return "", None
+
+    def _deadlock_report(self, active: List[str]) -> dict:
+        stuck = self.stall.stuck(self.now, active)
+        robots = [{"id": rid, "x": round(float(self.by_id[rid].xy[0]), 3),
+                   "y": round(float(self.by_id[rid].xy[1]), 3),
+                   "idle_s": round(self.stall.idle_s(self.now, rid), 2)} for rid in stuck]
+        LOG.warning("deadlock at t = %.2f s: %s", self.now,
+                    ", ".join(f"{r['id']} at ({r['x']:.2f}, {r['y']:.2f})" for r in robots))
+        return {"t": round(self.now, 3), "robots": robots}
+
+    def _check_arrivals(self) -> None:
+        cfg = self.config
+        for robot in self.robots:
+            if not robot.active:
+                continue
+            goal = robot.spec.goal
+            near = math.hypot(robot.xy[0] - goal.x, robot.xy[1] - goal.y) <= cfg.arrival_tolerance_m
+            slow = float(np.max(np.abs(robot.plant.state[2:4]))) <= cfg.arrival_speed_mps
+            if near and slow:
+                robot.arrived_at = self.now
+                robot.source.stop(self.now, "arrived")
+
+    # ---- planning -----------------------------------------------------------------
+    def _plan_cycle(self) -> None:
+        for robot in self.robots:
+            self.table.update(robot.id, float(robot.xy[0]), float(robot.xy[1]))
+        neighbours = self.table.neighbours()
+        delay = self.config.message_delay_periods
+        inbox = self._history[0] if delay > 0 and len(self._history) == delay else {}
+        fresh: Dict[str, TrajectoryObstacle] = {}
+        radius, speed = self.scenario.robot_radius, self.local_config.limits.wheel_speed_mps
+        for robot in self._planning_order():
+            if not robot.active:
+                if robot.reference is None or robot.arrived_at is not None:
+                    fresh[robot.id] = robot.parked_obstacle(self.now, radius)
+                continue
+            source = inbox if delay > 0 else fresh
+            seen = [self._view(robot, source[j]) for j in neighbours[robot.id] if j in source]
+            plan = robot.planner.step(self.now, robot.plant.state, robot.reference, seen)
+            robot.last_plan = plan
+            robot.source.set_plan(plan)
+            robot.solve_s.append(plan.solve_time_s)
+            robot.fallbacks += plan.status != SOLVED
+            fresh[robot.id] = robot.published(plan, radius, speed)
+            if plan.replan:
+                self._request_replan(robot)
+        self._history.append(fresh)
+
+    def _planning_order(self) -> List[SimRobot]:
+        """Order of the solves; it only matters without message delay (fresh plans seen)."""
+        if self.config.priority == "id":
+            return list(self.robots)
+        return sorted(self.robots, key=lambda r: (-r.weight(), r.id))
+
+    def _view(self, robot: SimRobot, other: TrajectoryObstacle) -> TrajectoryObstacle:
+        """``other`` as ``robot`` sees it; in id mode its weight encodes the fixed order."""
+        if other.weight is None:
+            return other
+        higher = self._outranked_by(robot, other)
+        if self.config.priority == "id" or (self.policy is not None and self.policy.locked(robot.id, other.id)):
+            mine = robot.weight()
+            return replace(other, weight=mine + _RANK_GAP_M if higher else mine - _RANK_GAP_M)
+        return other
+
+    def _outranked_by(self, robot: SimRobot, other: TrajectoryObstacle) -> bool:
+        """True if ``other`` has priority over ``robot`` under the chosen rule."""
+        if other.weight is None:
+            return True
+        if self.policy is not None and self.policy.locked(robot.id, other.id):
+            return self.policy.outranks(other.id, robot.id)
+        if self.config.priority == "id":
+            return self.by_id[other.id].index < robot.index
+        return outranks(other.id, other.weight, robot.id, robot.weight(),
+                        self.local_config.barrier.priority_hysteresis_m)
+
+    # ---- replanning (Algorithm 3) -----------------------------------------------
+    def _request_replan(self, robot: SimRobot) -> None:
+        if not self.config.replan or robot.id in self._pending:
+            return
+        if self.now - robot.last_request < self.config.replan_cooldown_s:
+            return
+        robot.flags += 1
+        robot.last_request = self.now
+        self._pending[robot.id] = robot.planner.trigger.reason
+
+    def _answer_replans(self) -> None:
+        inbox = self._history[-1] if self._history else {}
+        for rid, why in sorted(self._pending.items()):
+            robot = self.by_id[rid]
+            if robot.active:
+                self._replan(robot, why, inbox)
+        self._pending.clear()
+
+    def _replan(self, robot: SimRobot, why: str, inbox: Dict[str, TrajectoryObstacle]) -> None:
+        avoid = [o.xy for o in inbox.values() if o.id != robot.id and self._outranked_by(robot, o)
+                 and float(np.min(np.hypot(*(o.xy - robot.xy).T))) <= self.table.radius]
+        avoid_xy = np.concatenate(avoid) if avoid else None
+        goal = robot.spec.goal
+        try:
+            new = self.global_planner.replan(robot.id, robot.xy, (goal.x, goal.y), avoid_xy)
+        except PlannerError as err:
+            self.events.append(ReplanEvent(self.now, robot.id, why, False, error=str(err)))
+            robot.planner.trigger.reset(self.now)
+            return
+        plan, ref = robot.last_plan, robot.reference
+        s_now = ref.project(robot.xy)[0][0]
+        s_end = ref.project(plan.states[-1, :2])[0][0] if plan is not None else s_now
+        horizon = plan.end_time - plan.times[0] if plan is not None else 0.0
+        choice = choose_path(robot.plant.odometer_m, self.now, new.length_m, horizon,
+                             ref.remaining(robot.xy), max(s_end - s_now, 0.0),
+                             v_ref_mps=self.local_config.limits.wheel_speed_mps)
+        if choice.use_new:
+            robot.follow(new)
+            robot.replans += 1
+        self.events.append(ReplanEvent(self.now, robot.id, why, choice.use_new, choice.t_new_s,
+                                       choice.t_old_s, new.length_m))
+        robot.planner.trigger.reset(self.now)

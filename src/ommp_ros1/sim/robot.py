@@ -1,0 +1,103 @@
+"""One simulated robot: its task, plant, local planner, command source and bookkeeping."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import List, Optional
+
+import numpy as np
+
+from ..global_planner import GlobalPath
+from ..local_planner import LocalPlan, LocalPlanner, ReferencePath, TrajectoryObstacle, WheelCommandSource
+from ..scenario import RobotSpec
+from .plant import Plant
+
+PARKED_HOLD_S = 1.0e4  # a parked robot's published trajectory holds its pose this long [s]
+
+
+@dataclass
+class ReplanEvent:
+    """One answer of the global planner to a raised flag (Algorithm 3).
+
+    Attributes:
+        t: when the answer arrived [s].
+        robot: who asked.
+        reason: why the flag rose (the trigger's reason).
+        used_new: the travel-time choice took the new path.
+        t_new_s, t_old_s: the two estimated travel times [s] (None if planning failed).
+        new_length_m: length of the new path [m] (None if planning failed).
+        error: the planner's error message, if it failed.
+    """
+
+    t: float
+    robot: str
+    reason: str
+    used_new: bool
+    t_new_s: Optional[float] = None
+    t_old_s: Optional[float] = None
+    new_length_m: Optional[float] = None
+    error: str = ""
+
+
+@dataclass
+class SimRobot:
+    """Everything the fleet keeps about one robot."""
+
+    spec: RobotSpec
+    index: int
+    plant: Plant
+    planner: LocalPlanner
+    source: WheelCommandSource
+    path: Optional[GlobalPath] = None
+    reference: Optional[ReferencePath] = None
+    path_length_m: Optional[float] = None
+    shortest_m: Optional[float] = None
+    plan_error: str = ""
+    arrived_at: Optional[float] = None
+    last_plan: Optional[LocalPlan] = None
+    replans: int = 0
+    flags: int = 0
+    last_request: float = -math.inf
+    solve_s: List[float] = field(default_factory=list)
+    fallbacks: int = 0
+    weights: List[float] = field(default_factory=list)
+
+    @property
+    def id(self) -> str:
+        return self.spec.id
+
+    @property
+    def active(self) -> bool:
+        """Still driving: planned and not yet arrived."""
+        return self.reference is not None and self.arrived_at is None
+
+    @property
+    def xy(self) -> np.ndarray:
+        return self.plant.state[:2]
+
+    def weight(self) -> float:
+        """Remaining length of the tracked path [m], the priority the local planner uses."""
+        return self.reference.remaining(self.xy) if self.reference is not None else 0.0
+
+    def follow(self, path: GlobalPath) -> None:
+        """Track ``path`` from now on."""
+        self.path = path
+        self.reference = ReferencePath.from_arrays(path.xy, path.s, what=f"robot {self.id} path")
+
+    def parked_obstacle(self, now: float, radius_m: float) -> TrajectoryObstacle:
+        """A robot that no longer drives (arrived, or never planned) as a fixed obstacle.
+
+        Its weight is None, so every robot treats it as higher priority and goes
+        around it; with a real weight (about 0 at its goal) everyone would ignore it.
+        """
+        xy = np.repeat(self.xy[None, :], 2, axis=0)
+        return TrajectoryObstacle(self.id, np.array([now, now + PARKED_HOLD_S]), xy, radius_m, None, None)
+
+    def published(self, plan: LocalPlan, radius_m: float, speed_mps: float) -> TrajectoryObstacle:
+        """What this robot publishes after a solve: its plan, weight and path ahead."""
+        s_now = self.reference.project(self.xy)[0][0]
+        reach = s_now + 2 * speed_mps * (plan.end_time - plan.times[0])
+        ahead = (self.reference.s >= s_now) & (self.reference.s <= reach)
+        path = self.reference.xy[ahead]
+        return TrajectoryObstacle(self.id, plan.times, plan.states[:, :2], radius_m, plan.weight,
+                                  path if len(path) else None)

@@ -1,0 +1,72 @@
+"""One simulator run with its outputs: what ``python -m ommp_ros1 sim`` does, callable from code.
+
+``simulate(scenario, config, out_dir)`` runs the fleet, streams
+``trajectories.csv``, writes ``summary.json`` (also when the run stops early:
+deadlock, error, Ctrl-C) and, if asked, the plots and the animation.
+"""
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import replace
+from pathlib import Path
+from typing import Callable, Optional, Sequence
+
+import numpy as np
+
+from ..geometry import Pose2D
+from ..scenario import Scenario, validate
+from .config import SimConfig
+from .fleet import Fleet, SimResult
+from .metrics import build_summary
+from .output import TrajectoryWriter, prepare, write_summary
+
+LOG = logging.getLogger(__name__)
+PERTURB_M = 0.05  # largest start offset of --seed runs [m]
+PERTURB_RAD = 0.1  # largest start heading offset [rad]
+
+
+def perturbed(scenario: Scenario, seed: Optional[int], offset_m: float = PERTURB_M,
+              yaw_rad: float = PERTURB_RAD) -> Scenario:
+    """The scenario with every start moved by at most ``offset_m`` and turned by ``yaw_rad``.
+
+    Seed None leaves it as is. The offsets are drawn from numpy's default
+    generator seeded with ``seed``, so a seed names one run exactly. The result
+    is validated again (a start pushed into an obstacle is an error).
+    """
+    if seed is None:
+        return scenario
+    rng = np.random.default_rng(seed)
+    robots = []
+    for robot in scenario.robots:
+        dx, dy = rng.uniform(-offset_m, offset_m, size=2)
+        dyaw = rng.uniform(-yaw_rad, yaw_rad)
+        start = Pose2D(robot.start.x + dx, robot.start.y + dy, robot.start.yaw + dyaw)
+        robots.append(replace(robot, start=start))
+    out = replace(scenario, robots=tuple(robots))
+    validate(out)
+    return out
+
+
+def simulate(scenario: Scenario, config: SimConfig, out_dir: str | Path, plots: bool = True,
+             on_cycle: Optional[Callable[[float, int], None]] = None) -> SimResult:
+    """Run ``scenario`` and write its outputs to ``out_dir`` (see module doc)."""
+    out = prepare(out_dir)
+    fleet = Fleet(scenario, config)
+    writer = TrajectoryWriter(out / "trajectories.csv", [r.id for r in scenario.robots])
+    try:
+        result = fleet.run(writer, on_cycle)
+    finally:
+        writer.close()
+    write_summary(out / "summary.json", build_summary(result))
+    if plots:
+        t0 = time.perf_counter()
+        from .plots import write_all  # matplotlib only when figures are wanted
+        write_all(result, out)
+        LOG.info("plots written in %.1f s", time.perf_counter() - t0)
+    return result
+
+
+def ids_of(scenario: Scenario) -> Sequence[str]:
+    """The robot ids of a scenario, in file order."""
+    return [r.id for r in scenario.robots]
