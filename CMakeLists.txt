@@ -32,6 +32,9 @@ catkin_install_python(PROGRAMS
   nodes/fleet_viz
   nodes/fleet_spawner
   nodes/move_base_server
+  nodes/base_driver
+  nodes/fake_base
+  nodes/can_bus
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
 )
 
