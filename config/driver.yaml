@@ -4,9 +4,9 @@
 # and on the loopback broker (can_bus node):
 #   bus: {interface: socketcand, host: 127.0.0.1, port: 29536, channel: robot_0}
 model: scout_mini            # a key of config/base_models.yaml
-track_m: null                # axle track [m]; null = the model's
-max_linear_mps: null         # tighter limits than the model's; null = the model's
-max_angular_radps: null
+# track_m: 0.45              # axle track [m]; absent = the model's
+# max_linear_mps: 2.0        # tighter limits than the model's; absent = the model's
+# max_angular_radps: 2.0     # (no nulls here: the ROS parameter server cannot hold them)
 command_rate_hz: 200.0       # 0x111 stream (the paper's control frequency f_con)
 phase_lock: true             # align the 200 Hz grid just after command arrivals
 phase_lag_s: 0.0005
