@@ -35,6 +35,7 @@ from . import codec
 from . import frames as fr
 from .config import FakeBaseConfig
 from ..geometry import Pose2D
+from .odometry import Odometry
 
 _LOG = logging.getLogger(__name__)
 _RECV_TIMEOUT_S = 0.05
@@ -78,7 +79,8 @@ class FakeBase:
         self._latency = config.latency_s
         self._outbox: Deque[Tuple[float, can.Message]] = collections.deque()
         self._threads: Tuple[threading.Thread, ...] = ()
-        self._pose = [config.x_m, config.y_m, config.yaw_rad]
+        self._truth = Odometry(self._base.track_m)
+        self._truth.reset(Pose2D(config.x_m, config.y_m, config.yaw_rad))
         self._vehicle_state = config.vehicle_state
         self._error_code = config.error_code
         self._commands = 0
@@ -161,7 +163,7 @@ class FakeBase:
     def true_pose(self) -> Pose2D:
         """The simulated pose (ground truth) in the frame of the initial pose."""
         with self._lock:
-            return Pose2D(*self._pose)
+            return self._truth.pose
 
     def state(self) -> FakeBaseState:
         """A snapshot of the simulated base."""
@@ -237,10 +239,7 @@ class FakeBase:
         distance = 0.5 * (linear + self._actual[0]) * dt
         dyaw = 0.5 * (angular + self._actual[1]) * dt
         self._actual = (linear, angular)
-        heading = self._pose[2] + 0.5 * dyaw
-        self._pose[0] += distance * math.cos(heading)
-        self._pose[1] += distance * math.sin(heading)
-        self._pose[2] = math.atan2(math.sin(self._pose[2] + dyaw), math.cos(self._pose[2] + dyaw))
+        self._truth.add_arc(distance, dyaw)
         half = 0.5 * base.track_m * dyaw
         self._wheels[0] += distance - half
         self._wheels[1] += distance + half

@@ -8,8 +8,9 @@ Two update rules, one pose:
   [m] (0x311) and integrates their increments, with the yaw increment
   ``(d_right - d_left) / track``.
 
-Both use the midpoint heading (second-order in the yaw increment), which is
-exact for a constant-curvature step.
+Both advance along the exact circular arc of each step (chord at the midpoint
+heading, chord length ``distance * sinc(dyaw / 2)``), so a constant twist lands
+on the true circle however coarse the steps are.
 """
 from __future__ import annotations
 
@@ -43,7 +44,7 @@ class Odometry:
 
     def add_twist(self, linear: float, angular: float, dt: float) -> None:
         """Advance by a linear speed [m/s] and yaw rate [rad/s] held for ``dt`` [s]."""
-        self._step(linear * dt, angular * dt)
+        self.add_arc(linear * dt, angular * dt)
 
     def add_wheels(self, left_m: float, right_m: float) -> None:
         """Advance to cumulative wheel distances ``left_m``, ``right_m`` [m]."""
@@ -56,15 +57,18 @@ class Odometry:
         if abs(d_left) > self._max_step or abs(d_right) > self._max_step:
             self.resets += 1
             return
-        self._step(0.5 * (d_left + d_right), (d_right - d_left) / self._track)
+        self.add_arc(0.5 * (d_left + d_right), (d_right - d_left) / self._track)
 
     def reset(self, pose: Pose2D = Pose2D(0.0, 0.0, 0.0)) -> None:
         """Set the pose; the next wheel distances become the new baseline."""
         self._x, self._y, self._yaw = pose.x, pose.y, pose.yaw
         self._wheels = None
 
-    def _step(self, distance: float, dyaw: float) -> None:
-        heading = self._yaw + 0.5 * dyaw
-        self._x += distance * math.cos(heading)
-        self._y += distance * math.sin(heading)
+    def add_arc(self, distance: float, dyaw: float) -> None:
+        """Advance along a circular arc of length ``distance`` [m] turning by ``dyaw`` [rad]."""
+        half = 0.5 * dyaw
+        chord = distance * (math.sin(half) / half if abs(half) > 1e-9 else 1.0 - half * half / 6.0)
+        heading = self._yaw + half
+        self._x += chord * math.cos(heading)
+        self._y += chord * math.sin(heading)
         self._yaw = math.atan2(math.sin(self._yaw + dyaw), math.cos(self._yaw + dyaw))
