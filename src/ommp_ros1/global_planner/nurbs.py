@@ -8,7 +8,8 @@ nearby fit points and ends exactly at start and goal. The fit parameter of a fit
 point is its Greville abscissa; every span between consecutive fit parameters is
 checked against the configuration space by ``GridChecker``. Where a span collides,
 the AGS path point halfway (by index) between its two fit points becomes a new fit
-point and the curve is refitted; with more fit points the curve follows the
+point and the curve is refitted (where the two fit points are adjacent path
+points, they are repeated instead); with more fit points the curve follows the
 collision-free AGS polyline ever closer. After ``max_rounds`` rounds the fit fails
 with ``FitError``.
 
@@ -181,15 +182,19 @@ def _span_samples(spline: BSpline, ctrl: np.ndarray, greville: np.ndarray,
     return u, xy, np.append(span, len(counts) - 1)
 
 
-def _refine(keys: List[int], bad_spans: Sequence[int]) -> List[int]:
-    """Add the path midpoint of each colliding span (or, if it has none, of its neighbours)."""
-    new = set()
+def _refine(keys: List[int], bad_spans: Sequence[int], degree: int) -> List[int]:
+    """Add the path midpoint of each colliding span; where the span joins adjacent path
+    points, repeat its fit points instead (up to ``degree`` copies: a point repeated
+    that often is interpolated, so the curve falls back onto the free polyline).
+    """
+    new: List[int] = []
     for i in bad_spans:
-        for j in (i, i - 1, i + 1):
-            if 0 <= j < len(keys) - 1 and keys[j + 1] - keys[j] >= 2:
-                new.add((keys[j] + keys[j + 1]) // 2)
-                break
-    return sorted(set(keys) | new)
+        a, b = keys[i], keys[i + 1]
+        if b - a >= 2:
+            new.append((a + b) // 2)
+            continue
+        new.extend(p for p in (a, b) if keys.count(p) + new.count(p) < degree)
+    return sorted(keys + new)
 
 
 def _resample(spline: BSpline, u_dense: np.ndarray, xy_dense: np.ndarray, spacing: float,
@@ -238,7 +243,7 @@ def fit_path(polyline: np.ndarray, keys: List[int], checker: GridChecker, cfg: F
         hit = checker.hits(xy)
         if not hit.any():
             return _resample(spline, u, xy, cfg.sample_spacing_m, len(keys), rounds)
-        refined = _refine(keys, np.unique(span[hit]).tolist())
+        refined = _refine(keys, np.unique(span[hit]).tolist(), cfg.degree)
         if len(refined) == len(keys):
             break
         keys = refined
