@@ -30,7 +30,8 @@ from .mapfile import load_map
 from .movingai import load_movingai_map, load_movingai_scen
 
 DEFAULT_ROBOT_RADIUS = 0.35  # [m]
-SHIPPED = ("warehouse", "warehouse_64", "random", "queuing", "replan")
+SHIPPED = ("warehouse", "warehouse_64", "random", "queuing", "replan", "circle_swap", "single_lane",
+           "junction")
 
 
 @dataclass(frozen=True)

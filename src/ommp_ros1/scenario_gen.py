@@ -125,6 +125,61 @@ def replan_scene() -> Tuple[GridMap, List[RobotSpec]]:
     return grid, [RobotSpec(i, _face(s, g), _face(s, g, at_goal=True)) for i, s, g in tasks]
 
 
+def circle_swap_scene(count: int = 8, radius_m: float = 4.0) -> Tuple[GridMap, List[RobotSpec]]:
+    """Robots evenly on a circle in an empty 12 m x 12 m room, each bound for its antipode.
+
+    Every straight path crosses the centre at the same moment: the symmetric
+    swap that multi-robot planners are most often reported to deadlock on.
+    """
+    grid = draw(12.0, 12.0, [])
+    robots = []
+    for i in range(count):
+        a = 2 * math.pi * i / count
+        start = (6.0 + radius_m * math.cos(a), 6.0 + radius_m * math.sin(a))
+        goal = (6.0 - radius_m * math.cos(a), 6.0 - radius_m * math.sin(a))
+        robots.append(RobotSpec(f"r{i}", _face(_round(start), _round(goal)),
+                                _face(_round(start), _round(goal), at_goal=True)))
+    return grid, robots
+
+
+def single_lane_scene() -> Tuple[GridMap, List[RobotSpec]]:
+    """A 14 m corridor 1 m wide (robots cannot pass in it) with one passing bay halfway.
+
+    Two robots enter from each end (open rooms at both ends); the bay, 3 m x
+    1.6 m on the north side, is the only place where two robots can pass.
+    """
+    rects = [(5.0, 0.0, 19.0, 3.0), (5.0, 4.0, 10.5, 7.0), (13.5, 5.6, 19.0, 7.0),
+             (13.5, 4.0, 19.0, 5.6), (10.5, 5.6, 13.5, 7.0)]
+    grid = draw(24.0, 7.0, rects)
+    tasks = [("r0", (3.5, 3.5), (21.5, 2.3)), ("r1", (1.8, 5.2), (22.8, 4.7)),
+             ("r2", (20.5, 3.5), (2.5, 2.3)), ("r3", (22.2, 5.2), (1.2, 4.7))]
+    return grid, [RobotSpec(i, _face(s, g), _face(s, g, at_goal=True)) for i, s, g in tasks]
+
+
+def junction_scene() -> Tuple[GridMap, List[RobotSpec]]:
+    """A four-way junction of 1.2 m corridors (too narrow to pass) between four rooms.
+
+    One robot per room crosses to the opposite room, so the two pairs meet
+    head-on in the corridors and all four in the junction.
+    """
+    sw = [(0.0, 0.0, 8.5, 8.5), (5.0, 8.5, 10.4, 10.4), (8.5, 5.0, 10.4, 8.5)]
+    rects = []
+    for x0, y0, x1, y1 in sw:  # the four corners are mirror images of the south-west one
+        for fx in (False, True):
+            for fy in (False, True):
+                xa, xb = (22.0 - x1, 22.0 - x0) if fx else (x0, x1)
+                ya, yb = (22.0 - y1, 22.0 - y0) if fy else (y0, y1)
+                rects.append((xa, ya, xb, yb))
+    grid = draw(22.0, 22.0, rects)
+    tasks = [("r0", (2.0, 12.2), (20.0, 9.8)), ("r1", (20.0, 12.2), (2.0, 9.8)),
+             ("r2", (9.8, 2.0), (12.2, 20.0)), ("r3", (9.8, 20.0), (12.2, 2.0))]
+    return grid, [RobotSpec(i, _face(s, g), _face(s, g, at_goal=True)) for i, s, g in tasks]
+
+
+def _round(point: Tuple[float, float]) -> Tuple[float, float]:
+    return round(point[0], 3), round(point[1], 3)
+
+
 DESCRIPTIONS = {
     "warehouse": "25 m x 15 m warehouse, 5 shelf rows; 32 robots cross between the staging zones "
                  "both ways (even ids left to right)",
@@ -133,6 +188,11 @@ DESCRIPTIONS = {
     "queuing": "a 1 m x 4 m passage passed in single file; r1 is nearest it but has the shortest path",
     "replan": "a narrow corridor with a north branch and a longer open southern route; r3 has the "
               "lowest priority and gains by the detour",
+    "circle_swap": "8 robots on a 4 m circle in an empty room, each bound for its antipode "
+                   "(symmetric swap)",
+    "single_lane": "a 14 m single-lane corridor with one passing bay; two robots enter from each end",
+    "junction": "a four-way junction of 1.2 m corridors between four rooms; one robot per room "
+                "crosses to the opposite room",
 }
 
 SCENES: Dict[str, Callable[[], Tuple[GridMap, List[RobotSpec]]]] = {
@@ -141,6 +201,9 @@ SCENES: Dict[str, Callable[[], Tuple[GridMap, List[RobotSpec]]]] = {
     "random": random_scene,
     "queuing": queuing_scene,
     "replan": replan_scene,
+    "circle_swap": circle_swap_scene,
+    "single_lane": single_lane_scene,
+    "junction": junction_scene,
 }
 
 
