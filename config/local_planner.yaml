@@ -1,0 +1,55 @@
+# Local planner parameters (ommp_ros1.local_planner.config.LocalPlannerConfig).
+# Defaults are the paper's Tables 1-2 where it gives values; units in the field names
+# and in the dataclass docs. Unknown keys are rejected.
+model:
+  axle_track_m: 0.45
+  wheel_radius_m: 0.0875
+  robot_radius_m: 0.3
+limits:
+  wheel_speed_mps: 2.0
+  wheel_accel_mps2: 1.5
+  allow_reverse: true
+horizon:
+  matching_points: 15
+  step_s: 0.1
+  solve_hz: 20.0
+  control_hz: 200.0
+  solve_time_limit_s: 0.2
+  forward_search_m: 1.5
+weights:
+  time: 1.0
+  terminal: 20.0
+  path: 100.0
+  path_yield: 0.2
+  effort: 0.05
+  stop: 20.0
+barrier:
+  margin_m: 0.05
+  gamma: 0.5
+  hard_radius_m: 5.0
+  radius_m: 8.0
+  c0: 20.0
+  c1: 1.0
+  c2: 1.0
+  soft_extra_m: 0.5
+  priority_hysteresis_m: 1.0
+  max_obstacles: 10
+  slot_buckets:
+  - 0
+  - 2
+  - 5
+  - 10
+static:
+  sectors: 6
+  search_radius_m: 1.5
+  margin_m: 0.02
+solver:
+  name: fatrop
+  fallback: ipopt
+  jit: false
+  cache_dir: ''
+  max_iter: 100
+  tolerance: 1.0e-05
+trigger:
+  stall_time_s: 3.0
+  progress_min_m: 0.2

@@ -1,0 +1,24 @@
+"""The local planner (paper Sections II, III.D, IV): a CasADi NLP per robot.
+
+Modules: ``config`` (LocalPlannerConfig), ``model`` (differential drive),
+``nlp`` (the NLP and its solvers), ``cylinders`` (oblique-cylinder distances),
+``static`` (map half-planes), ``reference`` (the tracked path), ``priority``
+(weights and order), ``trigger`` (replan flag, path choice), ``plan``
+(LocalPlan), ``controller`` (fallback, braking, 200 Hz wheel commands),
+``planner`` (LocalPlanner.step), ``sim`` (a plant for closed-loop tests).
+"""
+from __future__ import annotations
+
+from .config import LocalPlannerConfig
+from .controller import WheelCommandSource, braking_plan, fallback_plan
+from .plan import BRAKING, FALLBACK, SOLVED, LocalPlan
+from .planner import LocalPlanner
+from .priority import TrajectoryObstacle, outranks, planning_order
+from .reference import ReferencePath
+from .trigger import ReplanTrigger, prefer_new_path
+
+__all__ = [
+    "BRAKING", "FALLBACK", "SOLVED", "LocalPlan", "LocalPlanner", "LocalPlannerConfig",
+    "ReferencePath", "ReplanTrigger", "TrajectoryObstacle", "WheelCommandSource",
+    "braking_plan", "fallback_plan", "outranks", "planning_order", "prefer_new_path",
+]

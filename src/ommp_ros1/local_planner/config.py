@@ -1,0 +1,179 @@
+"""Configuration of the local planner (one frozen dataclass, nested groups).
+
+Defaults are the paper's values where the paper gives one (Table 1: axle track,
+wheel radius, speed limit; Table 2: matching points, solving and control
+frequency, acceleration limit, solve time limit, forward search distance).
+Values the paper leaves open (R_l, R, gamma, c0..c2, cost weights) are chosen so
+that the closed-loop tests and the benchmark pass; each is documented here.
+
+Load with ``ommp_ros1.config.from_dict(LocalPlannerConfig, data, "local_planner")``;
+``config/local_planner.yaml`` holds the same values.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Tuple
+
+SOLVERS = ("fatrop", "ipopt")
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    """Differential-drive robot (paper Eq. 1, Table 1)."""
+
+    axle_track_m: float = 0.45  # l_w
+    wheel_radius_m: float = 0.0875  # r (only converts to wheel angular units)
+    robot_radius_m: float = 0.3  # disc that covers the 0.52 m x 0.45 m base
+
+    def validate(self) -> None:
+        for name in ("axle_track_m", "wheel_radius_m", "robot_radius_m"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"model.{name} must be positive")
+
+
+@dataclass(frozen=True)
+class LimitsConfig:
+    """Table 2. The acceleration limit is the wheel's *linear* acceleration."""
+
+    wheel_speed_mps: float = 2.0  # |v_r|, |v_l| <= v_lim
+    wheel_accel_mps2: float = 1.5  # |dv_r/dt|, |dv_l/dt| <= a_limit
+    allow_reverse: bool = True  # wheel speeds may go down to -v_lim
+
+    def validate(self) -> None:
+        if not (self.wheel_speed_mps > 0 and self.wheel_accel_mps2 > 0):
+            raise ValueError("limits must be positive")
+
+
+@dataclass(frozen=True)
+class HorizonConfig:
+    """Matching points and timing (Table 2, Algorithm 1)."""
+
+    matching_points: int = 15  # N
+    step_s: float = 0.1  # time between matching points (horizon N * step_s)
+    solve_hz: float = 20.0  # f_sol
+    control_hz: float = 200.0  # f_con
+    solve_time_limit_s: float = 0.2  # t_lim: a later answer is discarded
+    forward_search_m: float = 1.5  # dis_f: the local goal lies this far beyond the horizon's reach
+
+    def validate(self) -> None:
+        if self.matching_points < 2:
+            raise ValueError("horizon.matching_points must be >= 2")
+        if not (self.step_s > 0 and self.solve_hz > 0 and self.control_hz > 0):
+            raise ValueError("horizon times and rates must be positive")
+        if self.solve_time_limit_s <= 0 or self.forward_search_m <= 0:
+            raise ValueError("horizon.solve_time_limit_s and forward_search_m must be positive")
+
+
+@dataclass(frozen=True)
+class WeightsConfig:
+    """Cost terms (Section IV: time, soft terminal position, path error, effort)."""
+
+    time: float = 1.0  # per stage, times minus the progress along the path [1/m]
+    terminal: float = 20.0  # soft terminal position, times squared distance [1/m^2]
+    path: float = 100.0  # lateral reference-path error, squared [1/m^2]; high: slow down, stay on path
+    path_yield: float = 0.2  # factor on ``path`` while a hard obstacle's trajectory crosses the warm start
+    effort: float = 0.05  # wheel accelerations, squared [s^4/m^2]
+    stop: float = 20.0  # terminal wheel speeds, squared, when the local goal is the path's end [s^2/m^2]
+
+    def validate(self) -> None:
+        for name in ("time", "terminal", "path", "path_yield", "effort", "stop"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"weights.{name} must be >= 0")
+
+
+@dataclass(frozen=True)
+class BarrierConfig:
+    """Moving obstacles: oblique-cylinder CBF (Eq. CBFS) and the penalty Omega (Eq. 5)."""
+
+    margin_m: float = 0.05  # d0 = robot radius + obstacle radius + margin
+    gamma: float = 0.5  # discrete CBF: B(k+1) - B(k) + gamma B(k) >= 0, 0 < gamma <= 1
+    hard_radius_m: float = 5.0  # R_l: neighbours closer than this are hard constraints
+    radius_m: float = 8.0  # R: neighbours farther than this are ignored
+    c0: float = 20.0  # Omega = c0 / (c1 r + c2) between R_l and R
+    c1: float = 1.0  # [1/m]
+    c2: float = 1.0
+    soft_extra_m: float = 0.5  # the penalty acts where distance < d0 + soft_extra_m
+    priority_hysteresis_m: float = 1.0  # a pair's order flips only beyond this weight difference
+    max_obstacles: int = 10  # K: slots in the NLP (nearest ones are kept)
+    slot_buckets: Tuple[int, ...] = (0, 2, 5, 10)  # one solver per bucket, smallest that fits
+
+    def validate(self) -> None:
+        if not 0 < self.gamma <= 1:
+            raise ValueError("barrier.gamma must lie in (0, 1]")
+        if not 0 < self.hard_radius_m <= self.radius_m:
+            raise ValueError("barrier.hard_radius_m (R_l) must be positive and <= radius_m (R)")
+        if self.margin_m < 0 or self.soft_extra_m < 0 or self.priority_hysteresis_m < 0:
+            raise ValueError("barrier margins must be >= 0")
+        if any(b < 0 for b in self.slot_buckets) or max(self.slot_buckets, default=-1) != self.max_obstacles:
+            raise ValueError("barrier.slot_buckets must be >= 0 and end with max_obstacles")
+        if self.c1 < 0 or self.c2 <= 0:
+            raise ValueError("barrier.c1 must be >= 0 and c2 > 0")
+
+
+@dataclass(frozen=True)
+class StaticConfig:
+    """Map obstacles as half-planes around the horizon."""
+
+    sectors: int = 6  # nearest obstacle cell per angular sector around each matching point
+    search_radius_m: float = 1.5  # cells farther than this from a matching point are left out
+    margin_m: float = 0.02  # extra clearance beyond robot radius and half a cell diagonal
+
+    def validate(self) -> None:
+        if self.sectors < 1 or self.search_radius_m <= 0 or self.margin_m < 0:
+            raise ValueError("static: sectors >= 1, search_radius_m > 0, margin_m >= 0")
+
+
+@dataclass(frozen=True)
+class SolverConfig:
+    """NLP solver set-up; ``fallback`` is tried when ``name`` fails."""
+
+    name: str = "fatrop"
+    fallback: str = "ipopt"  # "" for none
+    jit: bool = False  # compile the NLP to C once and cache the library
+    cache_dir: str = ""  # "" = $XDG_CACHE_HOME/ommp_ros1 or ~/.cache/ommp_ros1
+    max_iter: int = 100
+    tolerance: float = 1e-5
+
+    def validate(self) -> None:
+        if self.name not in SOLVERS:
+            raise ValueError(f"solver.name {self.name!r} unknown; valid: {', '.join(SOLVERS)}")
+        if self.fallback not in SOLVERS + ("",):
+            raise ValueError(f"solver.fallback {self.fallback!r} unknown; valid: {', '.join(SOLVERS)} or ''")
+        if self.max_iter < 1 or not self.tolerance > 0:
+            raise ValueError("solver.max_iter >= 1 and tolerance > 0")
+
+
+@dataclass(frozen=True)
+class TriggerConfig:
+    """Replan trigger of Algorithm 2."""
+
+    stall_time_s: float = 3.0  # no progress for this long raises the flag
+    progress_min_m: float = 0.2  # ... where progress is a drop in remaining length of this much
+
+    def validate(self) -> None:
+        if not (self.stall_time_s > 0 and self.progress_min_m > 0):
+            raise ValueError("trigger values must be positive")
+
+
+@dataclass(frozen=True)
+class LocalPlannerConfig:
+    """Everything the local planner of one robot needs."""
+
+    model: ModelConfig = field(default_factory=ModelConfig)
+    limits: LimitsConfig = field(default_factory=LimitsConfig)
+    horizon: HorizonConfig = field(default_factory=HorizonConfig)
+    weights: WeightsConfig = field(default_factory=WeightsConfig)
+    barrier: BarrierConfig = field(default_factory=BarrierConfig)
+    static: StaticConfig = field(default_factory=StaticConfig)
+    solver: SolverConfig = field(default_factory=SolverConfig)
+    trigger: TriggerConfig = field(default_factory=TriggerConfig)
+
+    def validate(self) -> None:
+        for group in (self.model, self.limits, self.horizon, self.weights, self.barrier,
+                      self.static, self.solver, self.trigger):
+            group.validate()
+        if self.horizon.solve_time_limit_s > 1.0 / self.horizon.solve_hz * 4 + 1e-9:
+            raise ValueError("horizon.solve_time_limit_s must not exceed 4 solve periods")
+        if not math.isclose(self.horizon.control_hz % self.horizon.solve_hz, 0.0, abs_tol=1e-9):
+            raise ValueError("horizon.control_hz must be a multiple of solve_hz")

@@ -1,0 +1,128 @@
+"""Algorithm 1 timing: plans in at 20 Hz, wheel commands out at 200 Hz, fallback and braking.
+
+* :func:`fallback_plan` continues along the rest of the previous solution and,
+  when that runs out, brakes to a stop within the limits; the planner returns
+  it when a solve fails or is late, so the trajectory other robots see is what
+  this robot will really do.
+* :func:`braking_plan` is a controlled stop from the current wheel speeds.
+* :class:`WheelCommandSource` gives (v_right, v_left) at any time t from the
+  current plan (wheel speeds are linear between matching points, so this is
+  exact), brakes on its own past the plan's end, and clamps every command to
+  the speed limit and to the acceleration limit with respect to the previous
+  command (the diff_drive_controller ``SpeedLimiter`` safety net).
+
+Braking scales both wheels by the same factor, so the robot keeps its turning
+radius while the faster wheel decelerates at ``a_lim``.
+"""
+from __future__ import annotations
+
+import math
+from typing import Optional, Tuple
+
+import numpy as np
+
+from .config import LocalPlannerConfig
+from .model import simulate
+from .plan import BRAKING, FALLBACK, LocalPlan
+
+_SUBSTEPS = 10  # arc integration steps per matching interval
+
+
+def brake_speeds(v0: np.ndarray, elapsed_s: np.ndarray, accel_mps2: float) -> np.ndarray:
+    """Wheel speeds (len(elapsed), 2) while braking from ``v0`` (2,) for ``elapsed_s`` [s]."""
+    vmax = float(np.max(np.abs(v0)))
+    if vmax <= 0.0:
+        return np.zeros((np.size(elapsed_s), 2))
+    scale = np.clip(1.0 - np.asarray(elapsed_s, dtype=float) * accel_mps2 / vmax, 0.0, 1.0)
+    return scale[:, None] * np.asarray(v0, dtype=float)[None, :]
+
+
+def plan_from_speeds(times: np.ndarray, state: np.ndarray, speeds: np.ndarray,
+                     config: LocalPlannerConfig, status: str, reason: str = "") -> LocalPlan:
+    """A plan whose wheel speeds are ``speeds`` (N+1, 2) at ``times``, starting at ``state``."""
+    states = np.zeros((len(times), 5))
+    states[0] = state
+    states[0, 2:4] = speeds[0]
+    for k in range(len(times) - 1):
+        q, h = states[k], (times[k + 1] - times[k]) / _SUBSTEPS
+        for i in range(_SUBSTEPS):
+            mid = speeds[k] + (speeds[k + 1] - speeds[k]) * (i + 0.5) / _SUBSTEPS
+            q = simulate(q, mid[0], mid[1], h, config.model)
+        q[2:4] = speeds[k + 1]
+        states[k + 1] = q
+    controls = np.diff(speeds, axis=0) / np.diff(times)[:, None]
+    return LocalPlan(times, states, controls, status, reason=reason)
+
+
+def _knots(now: float, config: LocalPlannerConfig) -> np.ndarray:
+    h = config.horizon
+    return now + h.step_s * np.arange(h.matching_points + 1)
+
+
+def braking_plan(now: float, state: np.ndarray, config: LocalPlannerConfig,
+                 reason: str = "") -> LocalPlan:
+    """A controlled stop from ``state``'s wheel speeds, over the horizon's matching instants."""
+    times = _knots(now, config)
+    speeds = brake_speeds(np.asarray(state[2:4]), times - now, config.limits.wheel_accel_mps2)
+    return plan_from_speeds(times, state, speeds, config, BRAKING, reason)
+
+
+def fallback_plan(previous: LocalPlan, now: float, state: np.ndarray, config: LocalPlannerConfig,
+                  reason: str) -> LocalPlan:
+    """The previous plan from ``now`` on, then braking when it ends (Algorithm 1's T_old)."""
+    times = _knots(now, config)
+    inside = times <= previous.end_time
+    speeds = np.array([previous.wheel_speeds(t) for t in times])
+    v_end = np.array(previous.wheel_speeds(previous.end_time))
+    speeds[~inside] = brake_speeds(v_end, times[~inside] - previous.end_time,
+                                   config.limits.wheel_accel_mps2)
+    return plan_from_speeds(times, state, speeds, config, FALLBACK, reason)
+
+
+class WheelCommandSource:
+    """Wheel commands at any time from the current plan (see module doc).
+
+    Args:
+        config: limits and rates.
+    """
+
+    def __init__(self, config: LocalPlannerConfig) -> None:
+        self.config = config
+        self.plan: Optional[LocalPlan] = None
+        self._last: Optional[Tuple[float, float, float]] = None  # (t, v_r, v_l)
+
+    def set_plan(self, plan: LocalPlan) -> None:
+        """Follow ``plan`` from now on."""
+        self.plan = plan
+
+    def stop(self, now: float, reason: str) -> None:
+        """Brake to a stop from the last command (stale inputs, shutdown)."""
+        v = np.array(self._last[1:]) if self._last else np.zeros(2)
+        state = np.zeros(5)
+        if self.plan is not None:
+            state[:2] = self.plan.positions(np.array([now]))[0]
+        state[2:4] = v
+        self.plan = braking_plan(now, state, self.config, reason)
+
+    def command(self, t: float) -> Tuple[float, float]:
+        """(v_right, v_left) [m/s] at time ``t`` [s], within the speed and acceleration limits."""
+        if self.plan is None:
+            want = np.zeros(2)
+        elif t <= self.plan.end_time:
+            want = np.array(self.plan.wheel_speeds(t))
+        else:
+            v_end = np.array(self.plan.wheel_speeds(self.plan.end_time))
+            want = brake_speeds(v_end, np.array([t - self.plan.end_time]),
+                                self.config.limits.wheel_accel_mps2)[0]
+        lim = self.config.limits
+        low = -lim.wheel_speed_mps if lim.allow_reverse else 0.0
+        want = np.clip(want, low, lim.wheel_speed_mps)
+        if self._last is not None and t > self._last[0]:
+            step = lim.wheel_accel_mps2 * (t - self._last[0])
+            last = np.array(self._last[1:])
+            want = np.clip(want, last - step, last + step)
+        out = (float(want[0]), float(want[1]))
+        if not all(math.isfinite(v) for v in out):  # cannot happen with finite plans; be safe
+            out = (0.0, 0.0)
+        self._last = (t, out[0], out[1])
+        return out

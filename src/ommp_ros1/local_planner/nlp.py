@@ -1,0 +1,357 @@
+"""The local NLP (paper Section IV, Eq. a-f), built once in CasADi and reused.
+
+Decision variables, stage by stage (the order fatrop needs):
+``X_0, U_0, X_1, U_1, ..., X_N`` with ``X = [x, y, v_r, v_l, theta, x_prev, y_prev]``
+(the model state plus the previous matching point's position, which lets the
+CBF of interval k-1 be written on stage k alone) and ``U = [a_r, a_l]``.
+
+Constraints of stage k, in this order:
+  1. dynamics gap ``X_{k+1} - F(X_k, U_k) = 0`` (RK4 multiple shooting, Eq. b);
+  2. stage 0 only: initial state ``X_0 = [q0, p0]`` (Eq. c);
+  3. for each obstacle slot j, the oblique-cylinder CBF (Eq. f)
+     ``B_j(k) - (1 - gamma) B_j(k-1) >= 0`` with ``B = segment distance - d0``
+     over interval [k, k+1] (``B_j(-1)`` is a parameter, the current distance);
+     slots that are soft, absent or beyond R_l get a lower bound of -inf;
+  4. k >= 1: static half-planes ``n . p_k >= b`` from the map (sets k-1 and k,
+     so the chord p_{k-1} -> p_k stays in the half-planes of its end points),
+     then the goal line ``t . p_k <= b`` (no overshoot past the path's end).
+Bounds (Eq. d, e): |a| <= a_lim, |v_r|, |v_l| <= v_lim.
+
+Cost (Eq. a): time (minus the progress along the path at every stage, so
+getting on sooner costs less; near the path's end the distance to it), soft
+terminal position (and terminal speed
+when the goal is the path's end), lateral error to
+the reference path (high weight: slow down rather than leave the path), control
+effort, and the penalty Omega_j * max(0, d0_j + extra - distance)^2 for
+neighbours between R_l and R.
+
+Use :class:`LocalNlp`: fill an :class:`NlpInput`, call ``solve`` with a warm start.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import os
+import subprocess
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Dict, Optional
+
+import casadi as ca
+import numpy as np
+
+from ..errors import SolverFailed
+from .config import LocalPlannerConfig
+from .cylinders import segment_distance_sx
+from .model import NU, NX, discrete_dynamics
+
+LOG = logging.getLogger(__name__)
+NXA = NX + 2  # augmented state: model state + previous position
+_FAR = 1.0e3  # distance of padding obstacles [m]
+
+
+@dataclass
+class NlpInput:
+    """Numeric parameters of one solve (shapes with N matching points, K slots, S sectors).
+
+    Attributes:
+        q0: (5,) initial state.
+        goal: (2,) local goal [m].
+        stop: 1.0 if the local goal is the path's end (the robot should come to rest), else 0.
+        goal_line: (3,) (tx, ty, b): matching points keep t . p <= b (the goal line
+            across the path's end when stopping; (0, 0, 1) = inactive).
+        path_scale: factor on the path weight (lowered while yielding sideways).
+        ref: (N, 2) reference points for matching points 1..N [m].
+        normal: (N, 2) unit normals of the reference path there.
+        obs: (K, N+1, 2) obstacle positions at the matching instants [m].
+        d0: (K,) safety distance per slot [m].
+        omega: (K,) soft penalty weight per slot (0 for hard or absent slots).
+        hard: (K,) bool, the CBF is a hard constraint for this slot.
+        b_prev: (K,) B(-1) = current distance - d0 per slot [m].
+        decay: (K,) 1 - gamma; 1 for a slot already inside d0 (then the distance
+            must only not shrink, which a robot at rest can always keep).
+        planes: (N+1, S, 3) static half-planes (nx, ny, b) around each matching point.
+    """
+
+    q0: np.ndarray
+    goal: np.ndarray
+    stop: float
+    goal_line: np.ndarray
+    path_scale: float
+    ref: np.ndarray
+    normal: np.ndarray
+    obs: np.ndarray
+    d0: np.ndarray
+    omega: np.ndarray
+    hard: np.ndarray
+    b_prev: np.ndarray
+    decay: np.ndarray
+    planes: np.ndarray
+
+
+@dataclass
+class NlpResult:
+    """Outcome of one solve: states (N+1, 5), controls (N, 2), success, status, CPU-wall time [s]."""
+
+    states: np.ndarray
+    controls: np.ndarray
+    success: bool
+    status: str
+    solve_time_s: float
+    iterations: int
+
+
+def empty_input(config: LocalPlannerConfig, slots: int) -> NlpInput:
+    """An input with every obstacle slot padded far away and no static half-plane."""
+    n, s = config.horizon.matching_points, config.static.sectors
+    planes = np.zeros((n + 1, s, 3))
+    planes[..., 2] = -1.0  # 0 >= -1: always satisfied
+    return NlpInput(
+        q0=np.zeros(NX), goal=np.zeros(2), stop=0.0, goal_line=np.array([0.0, 0.0, 1.0]), path_scale=1.0, ref=np.zeros((n, 2)), normal=np.tile([0.0, 1.0], (n, 1)),
+        obs=np.full((slots, n + 1, 2), _FAR), d0=np.ones(slots), omega=np.zeros(slots),
+        hard=np.zeros(slots, dtype=bool), b_prev=np.full(slots, _FAR),
+        decay=np.full(slots, 1.0 - config.barrier.gamma), planes=planes)
+
+
+class LocalNlp:
+    """One CasADi NLP for (config, K slots) and its solver; reuse it for every solve.
+
+    Args:
+        config: the local planner configuration.
+        slots: number of obstacle slots K (absent obstacles are padded far away).
+        solver: "fatrop" or "ipopt".
+    """
+
+    def __init__(self, config: LocalPlannerConfig, slots: int, solver: str) -> None:
+        self.config, self.slots, self.solver_name = config, slots, solver
+        self.n = config.horizon.matching_points
+        self._build()
+        self._lam: Optional[Dict[str, ca.DM]] = None
+
+    # ---- construction -------------------------------------------------------------
+    def _build(self) -> None:
+        cfg, n, k_slots, s_sec = self.config, self.n, self.slots, self.config.static.sectors
+        F = discrete_dynamics(cfg.model, cfg.horizon.step_s)
+        P = _Params(n, k_slots, s_sec)
+        xs = [ca.SX.sym(f"X{k}", NXA) for k in range(n + 1)]
+        us = [ca.SX.sym(f"U{k}", NU) for k in range(n)]
+        w, g, eq, cost = [], [], [], 0
+        for k in range(n):
+            w += [xs[k], us[k]]
+            nxt = F(xs[k][:NX], us[k])
+            g.append(xs[k + 1] - ca.vertcat(nxt, xs[k][:2]))
+            eq += [True] * NXA
+            if k == 0:
+                g.append(xs[0] - ca.vertcat(P.q0, P.q0[:2]))
+                eq += [True] * NXA
+            dist = self._distances(P, k, xs[k][:2], nxt[:2])
+            if k_slots:
+                prev = P.b_prev if k == 0 else self._distances(P, k - 1, xs[k][5:7], xs[k][:2]) - P.d0
+                g.append(dist - P.d0 - P.decay * prev)
+                eq += [False] * k_slots
+                soft = ca.fmax(P.d0 + cfg.barrier.soft_extra_m - dist, 0.0)
+                cost += ca.dot(P.omega, soft * soft)
+            if k >= 1:
+                g.append(self._planes(P, k, xs[k][:2]))
+                eq += [False] * (2 * s_sec + 1)
+                cost += self._tracking(P, k, xs[k][:2])
+            cost += cfg.weights.effort * ca.dot(us[k], us[k])
+        w.append(xs[n])
+        g.append(self._planes(P, n, xs[n][:2]))
+        eq += [False] * (2 * s_sec + 1)
+        pn = xs[n][:2] - P.goal
+        cost += self._tracking(P, n, xs[n][:2]) + cfg.weights.terminal * ca.dot(pn, pn)
+        cost += cfg.weights.stop * P.stop * ca.dot(xs[n][2:4], xs[n][2:4])
+        self.params = P
+        self.equality = eq
+        nlp = {"x": ca.vertcat(*w), "p": P.vector, "f": cost, "g": ca.vertcat(*g)}
+        self.solver = _make_solver(self.solver_name, nlp, eq, cfg, self._cache_key())
+        self._bounds(eq)
+
+    def _distances(self, P: "_Params", k: int, p_a: ca.SX, p_b: ca.SX) -> ca.SX:
+        """Segment distances (K,) of interval [k, k+1] to every slot."""
+        return ca.vertcat(*[segment_distance_sx(p_a - P.obs(j, k), p_b - P.obs(j, k + 1))
+                            for j in range(self.slots)])
+
+    def _planes(self, P: "_Params", k: int, p: ca.SX) -> ca.SX:
+        """Static half-planes (sets k-1 and k), then the goal line, all >= 0."""
+        rows = [P.plane(kk, i) for kk in (k - 1, k) for i in range(self.config.static.sectors)]
+        line = P.goal_line[2] - P.goal_line[0] * p[0] - P.goal_line[1] * p[1]
+        return ca.vertcat(*[r[0] * p[0] + r[1] * p[1] - r[2] for r in rows], line)
+
+    def _tracking(self, P: "_Params", k: int, p: ca.SX) -> ca.SX:
+        """Time as progress along the path's tangent, and the lateral path error.
+
+        Progress is measured along the reference tangent (not as distance to a
+        goal far ahead, which would pull the robot across the inside of curves);
+        once the goal is the path's end (``stop``), time is the smoothed
+        distance to it, which has its minimum there.
+        """
+        wts = self.config.weights
+        rel = p - P.ref(k)
+        normal = P.normal(k)
+        tangent = ca.vertcat(normal[1], -normal[0])
+        lat = ca.dot(normal, rel)
+        dg = p - P.goal
+        to_goal = ca.sqrt(ca.dot(dg, dg) + 1e-4)
+        time_cost = (1.0 - P.stop) * -ca.dot(tangent, rel) + P.stop * to_goal
+        return wts.time * time_cost + wts.path * P.path_scale * lat * lat
+
+    def _bounds(self, eq: list) -> None:
+        lim = self.config.limits
+        vmin = -lim.wheel_speed_mps if lim.allow_reverse else 0.0
+        xl = [-ca.inf, -ca.inf, vmin, vmin, -ca.inf, -ca.inf, -ca.inf]
+        xu = [ca.inf, ca.inf, lim.wheel_speed_mps, lim.wheel_speed_mps, ca.inf, ca.inf, ca.inf]
+        ul, uu = [-lim.wheel_accel_mps2] * NU, [lim.wheel_accel_mps2] * NU
+        self.lbx = np.array((xl + ul) * self.n + xl)
+        self.ubx = np.array((xu + uu) * self.n + xu)
+        self.lbg0 = np.zeros(len(eq))
+        self.ubg0 = np.where(eq, 0.0, np.inf)
+        # Row indices of every CBF constraint, (N, K), to switch slots hard/soft.
+        rows, idx = [], 0
+        for k in range(self.n):
+            idx += NXA * (2 if k == 0 else 1)
+            rows.append(np.arange(idx, idx + self.slots))
+            idx += self.slots + (2 * self.config.static.sectors + 1 if k >= 1 else 0)
+        self._cbf_rows = np.array(rows, dtype=int).reshape(self.n, self.slots)
+
+    def _cache_key(self) -> str:
+        blob = json.dumps([asdict(self.config), self.slots, self.solver_name, ca.__version__],
+                          sort_keys=True, default=str)
+        return hashlib.sha1(blob.encode()).hexdigest()[:16]
+
+    # ---- solving -------------------------------------------------------------------
+    def solve(self, data: NlpInput, warm_states: np.ndarray, warm_controls: np.ndarray) -> NlpResult:
+        """Solve once; ``warm_states`` (N+1, 5) and ``warm_controls`` (N, 2) start the solver.
+
+        Never raises for a failed solve: the result says ``success=False``.
+        """
+        x0 = self._pack(warm_states, warm_controls)
+        lbg = self.lbg0.copy()
+        if self.slots:
+            lbg[self._cbf_rows[:, ~np.asarray(data.hard, dtype=bool)]] = -np.inf
+        args = dict(x0=x0, p=self.params.pack(data), lbx=self.lbx, ubx=self.ubx, lbg=lbg, ubg=self.ubg0)
+        if self.solver_name == "ipopt" and self._lam is not None:
+            args.update(self._lam)
+        start = time.perf_counter()
+        try:
+            sol = self.solver(**args)
+        except RuntimeError as err:  # CasADi raises on evaluation errors (NaN)
+            LOG.debug("solver %s raised: %s", self.solver_name, err)
+            return NlpResult(warm_states, warm_controls, False, f"error: {err}",
+                             time.perf_counter() - start, 0)
+        elapsed = time.perf_counter() - start
+        stats = self.solver.stats()
+        ok = bool(stats.get("success", False))
+        if ok and self.solver_name == "ipopt":
+            self._lam = {"lam_x0": sol["lam_x"], "lam_g0": sol["lam_g"]}
+        states, controls = self._unpack(np.asarray(sol["x"]).ravel())
+        return NlpResult(states, controls, ok, str(stats.get("return_status", "")), elapsed,
+                         int(stats.get("iter_count", 0)))
+
+    def _pack(self, states: np.ndarray, controls: np.ndarray) -> np.ndarray:
+        prev = np.vstack([states[:1, :2], states[:-1, :2]])
+        aug = np.hstack([states, prev])
+        parts = [np.concatenate([aug[k], controls[k]]) for k in range(self.n)] + [aug[self.n]]
+        return np.concatenate(parts)
+
+    def _unpack(self, w: np.ndarray):
+        stride = NXA + NU
+        body = w[: self.n * stride].reshape(self.n, stride)
+        states = np.vstack([body[:, :NX], w[self.n * stride: self.n * stride + NX]])
+        return states, body[:, NXA:]
+
+
+class _Params:
+    """Symbolic parameter vector and its numeric packing, in one place."""
+
+    def __init__(self, n: int, k: int, s: int) -> None:
+        self.n, self.k, self.s = n, k, s
+        self.q0 = ca.SX.sym("q0", NX)
+        self.goal = ca.SX.sym("goal", 2)
+        self.stop = ca.SX.sym("stop")
+        self.goal_line = ca.SX.sym("goal_line", 3)
+        self.path_scale = ca.SX.sym("path_scale")
+        self._ref = ca.SX.sym("ref", 2 * n)
+        self._normal = ca.SX.sym("normal", 2 * n)
+        self._obs = ca.SX.sym("obs", 2 * k * (n + 1))
+        self.d0 = ca.SX.sym("d0", k)
+        self.omega = ca.SX.sym("omega", k)
+        self.b_prev = ca.SX.sym("b_prev", k)
+        self.decay = ca.SX.sym("decay", k)
+        self._planes = ca.SX.sym("planes", 3 * s * (n + 1))
+        self.vector = ca.vertcat(self.q0, self.goal, self.stop, self.goal_line, self.path_scale, self._ref, self._normal, self._obs, self.d0,
+                                 self.omega, self.b_prev, self.decay, self._planes)
+
+    def ref(self, k: int) -> ca.SX:
+        return self._ref[2 * (k - 1): 2 * k]
+
+    def normal(self, k: int) -> ca.SX:
+        return self._normal[2 * (k - 1): 2 * k]
+
+    def obs(self, j: int, k: int) -> ca.SX:
+        i = 2 * (j * (self.n + 1) + k)
+        return self._obs[i: i + 2]
+
+    def plane(self, k: int, i: int) -> ca.SX:
+        j = 3 * (k * self.s + i)
+        return self._planes[j: j + 3]
+
+    def pack(self, d: NlpInput) -> np.ndarray:
+        return np.concatenate([d.q0, d.goal, [d.stop], d.goal_line, [d.path_scale], np.ravel(d.ref), np.ravel(d.normal), np.ravel(d.obs),
+                               d.d0, d.omega, d.b_prev, d.decay, np.ravel(d.planes)]).astype(float)
+
+
+def _solver_options(name: str, equality: list, config: LocalPlannerConfig) -> dict:
+    sc = config.solver
+    limit = config.horizon.solve_time_limit_s
+    if name == "fatrop":
+        return {"expand": True, "print_time": False, "structure_detection": "auto",
+                "equality": equality, "debug": False,
+                "fatrop": {"print_level": 0, "max_iter": sc.max_iter, "mu_init": 1e-2,
+                           "bound_push": 1e-4, "bound_frac": 1e-4, "tolerance": sc.tolerance,
+                           "tol_acceptable": 1e-3, "acceptable_iter": 3}}
+    return {"expand": True, "print_time": False,
+            "ipopt": {"print_level": 0, "sb": "yes", "max_iter": sc.max_iter, "tol": sc.tolerance,
+                      "mu_strategy": "adaptive", "warm_start_init_point": "yes",
+                      "max_wall_time": limit, "acceptable_tol": 1e-3, "acceptable_iter": 3}}
+
+
+def _make_solver(name: str, nlp: dict, equality: list, config: LocalPlannerConfig, key: str):
+    opts = _solver_options(name, equality, config)
+    if not config.solver.jit:
+        return ca.nlpsol(f"local_{name}", name, nlp, opts)
+    library = _compiled(nlp, key, config)
+    opts.pop("expand")
+    return ca.nlpsol(f"local_{name}", name, str(library), opts)
+
+
+def cache_dir(config: LocalPlannerConfig) -> Path:
+    """Directory that holds the compiled NLP libraries."""
+    if config.solver.cache_dir:
+        return Path(config.solver.cache_dir)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "ommp_ros1"
+
+
+def _compiled(nlp: dict, key: str, config: LocalPlannerConfig) -> Path:
+    """Generate C for the NLP's functions and compile it once; later calls reuse the library."""
+    folder = cache_dir(config)
+    library = folder / f"local_nlp_{key}.so"
+    if library.exists():
+        return library
+    folder.mkdir(parents=True, exist_ok=True)
+    gen = ca.nlpsol("gen", "ipopt", nlp, {"expand": True})
+    source = folder / f"local_nlp_{key}.c"
+    gen.generate_dependencies(source.name, {"with_header": False})
+    os.replace(source.name, source)
+    tmp = library.with_suffix(f".{os.getpid()}.so")
+    cmd = ["gcc", "-O2", "-fPIC", "-shared", str(source), "-o", str(tmp), "-lm"]
+    try:
+        subprocess.run(cmd, check=True, capture_output=True, timeout=600)
+    except (OSError, subprocess.SubprocessError) as err:
+        raise SolverFailed(f"cannot compile the local NLP ({source}): {err}", "jit") from err
+    os.replace(tmp, library)  # atomic: concurrent nodes never see half a library
+    return library

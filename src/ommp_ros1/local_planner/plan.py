@@ -1,0 +1,50 @@
+"""The local planner's output: a stamped trajectory with controls and a status.
+
+``LocalPlan.times`` are absolute [s]; ``states[k] = [x, y, v_r, v_l, theta]``
+at ``times[k]``; ``controls[k]`` the wheel accelerations [m/s^2] held over
+``[times[k], times[k+1]]``, so wheel speeds are linear in between and
+:meth:`LocalPlan.wheel_speeds` is exact. A plan whose last speeds are zero
+holds its last pose.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Tuple
+
+import numpy as np
+
+SOLVED = "solved"  # a fresh solution of the NLP
+FALLBACK = "fallback"  # the previous plan's rest, then braking (solve failed or late)
+BRAKING = "braking"  # a controlled stop (no previous plan, or a stop was asked for)
+
+
+@dataclass(frozen=True, eq=False)
+class LocalPlan:
+    """A planned trajectory (see module doc); ``solve_time_s`` of the solve that made it."""
+
+    times: np.ndarray
+    states: np.ndarray
+    controls: np.ndarray
+    status: str
+    solve_time_s: float = 0.0
+    solver: str = ""
+    reason: str = ""
+    replan: bool = False  # the replan trigger (Algorithm 2) is raised
+    weight: float = 0.0  # the robot's priority weight when planned [m]
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def end_time(self) -> float:
+        return float(self.times[-1])
+
+    def wheel_speeds(self, t: float) -> Tuple[float, float]:
+        """(v_right, v_left) [m/s] at time ``t``, clamped to the plan's span."""
+        k = int(np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.controls) - 1))
+        dt = float(np.clip(t, self.times[0], self.times[-1]) - self.times[k])
+        v = self.states[k, 2:4] + self.controls[k] * dt
+        return float(v[0]), float(v[1])
+
+    def positions(self, at: np.ndarray) -> np.ndarray:
+        """(len(at), 2) positions [m], linear between matching points."""
+        return np.column_stack([np.interp(at, self.times, self.states[:, 0]),
+                                np.interp(at, self.times, self.states[:, 1])])

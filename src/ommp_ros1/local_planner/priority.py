@@ -1,0 +1,102 @@
+"""Hierarchical priority (paper Section III.C/D, Algorithm 2).
+
+A robot's weight is its remaining path length [m], updated at every solve.
+Inside the communication radius R, a robot with a larger weight plans first;
+a robot treats the local trajectories of every higher-priority neighbour as
+moving obstacles and ignores lower ones. Equal weights are broken by id (the
+smaller id, compared as strings, goes first), so any two robots agree on who
+yields. Because both weights shrink as the robots move, the order of two
+robots with nearly equal weights would flip back and forth exactly while one
+is yielding to the other; :class:`PriorityMemory` keeps a pair's last order
+until the weights differ by more than a hysteresis the other way (both robots
+see the same published weights, so they flip together). The first decision
+for a pair treats weights within the hysteresis as a tie, broken by id, so
+two robots that see each other's weights a period apart still agree. People, forklifts and other robots outside the fleet are always of
+higher priority.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from ..errors import InvalidState
+
+
+@dataclass(frozen=True, eq=False)
+class TrajectoryObstacle:
+    """A moving thing's predicted space-time trajectory.
+
+    Attributes:
+        id: robot or obstacle id (names the culprit in errors).
+        times: (n,) absolute times [s], strictly increasing.
+        xy: (n, 2) positions [m] at those times.
+        radius_m: radius of the disc that covers it [m].
+        weight: priority weight = remaining path length [m]; None for things
+            outside the fleet, which are always higher priority.
+        path_xy: (m, 2) the part of its global path it publishes over the
+            horizon (for the replan trigger); None if unknown.
+    """
+
+    id: str
+    times: np.ndarray
+    xy: np.ndarray
+    radius_m: float
+    weight: Optional[float] = None
+    path_xy: Optional[np.ndarray] = None
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.radius_m) and self.radius_m >= 0):
+            raise InvalidState(f"obstacle {self.id}: radius must be finite and >= 0, got {self.radius_m}")
+        if self.weight is not None and not np.isfinite(self.weight):
+            raise InvalidState(f"obstacle {self.id}: non-finite weight {self.weight}")
+
+
+def outranks(other_id: str, other_weight: Optional[float], my_id: str, my_weight: float,
+             tie_band_m: float = 0.0) -> bool:
+    """True if ``other`` plans before this robot (and so is an obstacle to it).
+
+    Larger weight first; weights within ``tie_band_m`` of each other are a tie,
+    broken by id (the smaller string first); a ``None`` weight (not a fleet
+    robot) always outranks.
+    """
+    if other_weight is None:
+        return True
+    if abs(other_weight - my_weight) > tie_band_m:
+        return other_weight > my_weight
+    if other_id == my_id:
+        raise InvalidState(f"neighbour has this robot's own id {my_id!r}")
+    return other_id < my_id
+
+
+def planning_order(weights: dict) -> list:
+    """Robot ids in the order they plan: descending weight, ties by ascending id."""
+    return sorted(weights, key=lambda rid: (-weights[rid], rid))
+
+
+class PriorityMemory:
+    """Pairwise order with hysteresis (see module doc).
+
+    Args:
+        my_id: this robot's id.
+        hysteresis_m: how much larger [m] the other side's weight must become to flip.
+    """
+
+    def __init__(self, my_id: str, hysteresis_m: float) -> None:
+        self.my_id, self.hysteresis_m = my_id, hysteresis_m
+        self._order: dict = {}  # other id -> True if it outranks this robot
+
+    def outranks(self, other_id: str, other_weight: Optional[float], my_weight: float) -> bool:
+        """Like :func:`outranks`, but a known pair keeps its order within the hysteresis."""
+        if other_weight is None:
+            return True
+        known = self._order.get(other_id)
+        if known is None or abs(other_weight - my_weight) > self.hysteresis_m:
+            known = outranks(other_id, other_weight, self.my_id, my_weight, self.hysteresis_m)
+        self._order[other_id] = known
+        return known
+
+    def forget(self, other_id: str) -> None:
+        """Drop a pair (the neighbour left the communication radius)."""
+        self._order.pop(other_id, None)

@@ -1,0 +1,85 @@
+"""The reference path the local planner tracks, and projections onto it.
+
+A :class:`ReferencePath` is the part of a global path the local planner uses:
+``xy`` (n, 2) [m] and arc length ``s`` (n,) [m]; the global planner's
+``GlobalPath`` (xy, yaw, curvature, s, weight) converts with
+:meth:`ReferencePath.from_arrays`. A path of one point is a goal to stop at.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional, Tuple
+
+import numpy as np
+
+from ..errors import InvalidState
+
+
+@dataclass(frozen=True, eq=False)
+class ReferencePath:
+    """A polyline with arc length.
+
+    Attributes:
+        xy: (n, 2) points [m].
+        s: (n,) arc length at each point [m], non-decreasing, s[0] may be > 0.
+    """
+
+    xy: np.ndarray
+    s: np.ndarray
+
+    @classmethod
+    def from_arrays(cls, xy, s: Optional[np.ndarray] = None, what: str = "reference path") -> "ReferencePath":
+        """Validate and build; ``s`` defaults to the cumulative chord length.
+
+        Raises:
+            InvalidState: wrong shape, non-finite values or decreasing ``s``; ``what`` names it.
+        """
+        xy = np.array(xy, dtype=float)
+        if xy.ndim != 2 or xy.shape[1] != 2 or len(xy) == 0:
+            raise InvalidState(f"{what}: xy must be (n, 2) with n >= 1, got shape {xy.shape}")
+        if not np.all(np.isfinite(xy)):
+            raise InvalidState(f"{what}: non-finite point at index {int(np.argmin(np.isfinite(xy).all(1)))}")
+        chord = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
+        s = chord if s is None else np.array(s, dtype=float)
+        if s.shape != (len(xy),) or not np.all(np.isfinite(s)) or np.any(np.diff(s) < -1e-9):
+            raise InvalidState(f"{what}: s must be finite, non-decreasing and of length {len(xy)}")
+        return cls(xy, s)
+
+    @property
+    def length(self) -> float:
+        """Arc length from the first to the last point [m]."""
+        return float(self.s[-1] - self.s[0])
+
+    @property
+    def end(self) -> np.ndarray:
+        return self.xy[-1]
+
+    def project(self, points: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Nearest points on the polyline to ``points`` (m, 2).
+
+        Returns (s (m,), foot (m, 2), unit tangent (m, 2)). For a one-point path
+        the tangent is (1, 0) and s is s[0].
+        """
+        pts = np.atleast_2d(np.asarray(points, dtype=float))
+        if len(self.xy) == 1:
+            m = len(pts)
+            return np.full(m, self.s[0]), np.repeat(self.xy, m, 0), np.tile([1.0, 0.0], (m, 1))
+        a, d = self.xy[:-1], np.diff(self.xy, axis=0)
+        dd = np.maximum(np.sum(d * d, axis=1), 1e-12)
+        rel = pts[:, None, :] - a[None]
+        tau = np.clip(np.sum(rel * d[None], axis=2) / dd[None], 0.0, 1.0)
+        foot = a[None] + tau[..., None] * d[None]
+        best = np.argmin(np.sum((pts[:, None, :] - foot) ** 2, axis=2), axis=1)
+        rows = np.arange(len(pts))
+        seg_len = self.s[1:] - self.s[:-1]
+        s = self.s[best] + tau[rows, best] * seg_len[best]
+        tangent = d[best] / np.sqrt(dd[best])[:, None]
+        return s, foot[rows, best], tangent
+
+    def point_at(self, s: float) -> np.ndarray:
+        """Point (2,) at arc length ``s`` [m], clamped to the path's ends."""
+        return np.array([np.interp(s, self.s, self.xy[:, 0]), np.interp(s, self.s, self.xy[:, 1])])
+
+    def remaining(self, point: np.ndarray) -> float:
+        """Arc length [m] from the projection of ``point`` to the path's end."""
+        return float(self.s[-1] - self.project(point)[0][0])

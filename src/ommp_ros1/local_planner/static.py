@@ -1,0 +1,70 @@
+"""Static obstacles from the map, as half-planes around the horizon.
+
+For every warm-start matching point p_k, the nearest obstacle cell of each of
+S angular sectors around it (within ``search_radius_m``) gives a half-plane
+``n . p >= n . o + d_s`` with n the unit vector from the cell centre o to p_k
+and ``d_s = robot radius + half a cell diagonal + margin``: a disc centred in
+the half-plane cannot touch that cell's square. The NLP keeps p_k in the
+half-planes of points k-1 and k, so the chord between matching points stays
+clear too. Cells off the map count as obstacles (robots stay on the map).
+
+Only obstacle cells that touch free space are kept (in a k-d tree), so the
+query costs a few hundred microseconds per solve on warehouse-sized maps.
+"""
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ..gridmap import GridMap
+from .config import LocalPlannerConfig
+
+_QUERY = 48  # nearest boundary cells looked at per matching point
+
+
+class StaticObstacles:
+    """Half-plane constraints from a :class:`GridMap` (built once per map)."""
+
+    def __init__(self, gridmap: GridMap, config: LocalPlannerConfig) -> None:
+        self.config = config
+        self.sectors = config.static.sectors
+        blocked = np.pad(gridmap.blocked, 1, constant_values=True).astype(np.uint8)
+        inner = cv2.erode(blocked, np.ones((3, 3), np.uint8), borderValue=1)
+        rows, cols = np.nonzero(blocked & (1 - inner))
+        x, y = gridmap.cell_to_world(rows - 1, cols - 1)
+        self.points = np.column_stack([np.ravel(x), np.ravel(y)]) if rows.size else np.zeros((0, 2))
+        self.tree = cKDTree(self.points) if len(self.points) else None
+        self.clear_m = (config.model.robot_radius_m + 0.5 * math.sqrt(2.0) * gridmap.resolution
+                        + config.static.margin_m)
+
+    def half_planes(self, points: np.ndarray) -> np.ndarray:
+        """(len(points), S, 3) half-planes (nx, ny, b); unused ones are (0, 0, -1)."""
+        out = np.zeros((len(points), self.sectors, 3))
+        out[..., 2] = -1.0
+        if self.tree is None:
+            return out
+        k = min(_QUERY, len(self.points))
+        dist, idx = self.tree.query(points, k=k, distance_upper_bound=self.config.static.search_radius_m)
+        dist, idx = np.reshape(dist, (len(points), k)), np.reshape(idx, (len(points), k))
+        for i, p in enumerate(points):
+            self._fill(out[i], p, dist[i], idx[i])
+        return out
+
+    def _fill(self, row: np.ndarray, p: np.ndarray, dist: np.ndarray, idx: np.ndarray) -> None:
+        ok = np.isfinite(dist) & (dist > 1e-9)
+        if not np.any(ok):
+            return
+        obs = self.points[idx[ok]]
+        away = p - obs
+        angle = np.arctan2(-away[:, 1], -away[:, 0])  # direction from p to the cell
+        sector = ((angle + math.pi) / (2 * math.pi) * self.sectors).astype(int) % self.sectors
+        seen = np.zeros(self.sectors, dtype=bool)
+        for j in np.argsort(dist[ok]):  # nearest first
+            if seen[sector[j]]:
+                continue
+            seen[sector[j]] = True
+            n = away[j] / np.linalg.norm(away[j])
+            row[sector[j]] = (n[0], n[1], float(n @ obs[j]) + self.clear_m)

@@ -1,0 +1,41 @@
+"""Replan trigger (Algorithm 2) and the path choice (Algorithm 3)."""
+from __future__ import annotations
+
+import numpy as np
+
+from ommp_ros1.local_planner.config import TriggerConfig
+from ommp_ros1.local_planner.trigger import ReplanTrigger, prefer_new_path
+
+LOCAL = np.column_stack([np.linspace(0, 3, 16), np.zeros(16)])
+
+
+def test_common_set_with_a_higher_path_raises_the_flag():
+    trig = ReplanTrigger(TriggerConfig())
+    crossing = np.array([[1.5, -2.0], [1.5, 2.0]])  # no vertex near the local plan, the segment is
+    assert trig.update(0.0, 10.0, LOCAL, [crossing], d0_m=0.65)
+    assert "common set" in trig.reason
+
+
+def test_far_paths_do_not_raise_it():
+    trig = ReplanTrigger(TriggerConfig())
+    assert not trig.update(0.0, 10.0, LOCAL, [np.array([[0.0, 3.0], [3.0, 3.0]])], d0_m=0.65)
+
+
+def test_no_progress_raises_it_after_the_threshold_and_reset_lowers_it():
+    trig = ReplanTrigger(TriggerConfig(stall_time_s=2.0))
+    for t in np.arange(0.0, 1.95, 0.05):
+        assert not trig.update(t, 10.0, LOCAL, [], 0.65)
+    assert trig.update(2.0, 10.0, LOCAL, [], 0.65)
+    trig.reset(2.0)
+    assert not trig.update(2.05, 10.0, LOCAL, [], 0.65)
+
+
+def test_progress_keeps_it_down():
+    trig = ReplanTrigger(TriggerConfig(stall_time_s=1.0))
+    assert not any(trig.update(t, 10.0 - t, LOCAL, [], 0.65) for t in np.arange(0, 5, 0.05))
+
+
+def test_prefer_new_path_compares_travel_times():
+    # v = 1 m/s; old: 3 s planned for 1 m (waiting) + 9 m -> 12 s; new: 11 m -> 11 s.
+    assert prefer_new_path(10.0, 10.0, 11.0, 10.0, 1.0, 3.0)
+    assert not prefer_new_path(10.0, 10.0, 13.0, 10.0, 1.0, 3.0)
