@@ -25,6 +25,7 @@ import argparse
 import json
 import math
 import multiprocessing
+import queue
 import resource
 import statistics
 import time
@@ -63,13 +64,21 @@ def run(args: argparse.Namespace) -> int:
     for proc in procs:
         proc.start()
     figures: Dict[str, dict] = {}
-    for _ in procs:
-        item = results.get(timeout=t_end - time.time() + 60)
-        figures[item.pop("who")] = item
-    for proc in procs:
-        proc.join(10)
-    broker_proc.terminate()
-    broker_proc.join(5)
+    try:
+        for _ in procs:
+            item = results.get(timeout=max(1.0, t_end - time.time()) + 60)
+            figures[item.pop("who")] = item
+    except queue.Empty:
+        missing = sorted(set(channels + ["bases"]) - set(figures))
+        print(f"bench can: no figures from {', '.join(missing)} (crashed or hung; see stderr)")
+        return 1
+    finally:
+        for proc in procs:
+            proc.join(10)
+            if proc.is_alive():
+                proc.terminate()
+        broker_proc.terminate()
+        broker_proc.join(5)
     _report(args, channels, figures)
     return 0
 
@@ -151,6 +160,11 @@ def _bases_worker(port: int, broker_pid: int, channels: List[str], t_start: floa
                  "broker_cpu_pct": 100.0 * (broker1 - broker0) / span})
 
 
+def _percentile(values: np.ndarray, q: float) -> float:
+    """The q-th percentile, NaN when there are no samples (a driver that never ran)."""
+    return float(np.percentile(values, q)) if len(values) else math.nan
+
+
 def _cpu_of(pid: int) -> float:
     """CPU time [s] of process ``pid`` from /proc (0 where unreadable)."""
     import os
@@ -198,10 +212,10 @@ def _driver_worker(port: int, channel: str, cmd_rate: float, phase_lock: bool,
     span = t_end - t_start
     jitter = np.abs(periods - 5.0)
     results.put({"who": channel,
-                 "rate_hz": float(len(periods) / (periods.sum() / 1e3)),
-                 "jitter_p50_ms": float(np.percentile(jitter, 50)),
-                 "jitter_p99_ms": float(np.percentile(jitter, 99)),
-                 "latency_p50_ms": float(np.percentile(latencies, 50)),
-                 "latency_p99_ms": float(np.percentile(latencies, 99)),
+                 "rate_hz": float(len(periods) / (periods.sum() / 1e3)) if len(periods) else math.nan,
+                 "jitter_p50_ms": _percentile(jitter, 50),
+                 "jitter_p99_ms": _percentile(jitter, 99),
+                 "latency_p50_ms": _percentile(latencies, 50),
+                 "latency_p99_ms": _percentile(latencies, 99),
                  "cpu_pct": 100.0 * (cpu1 - cpu0) / span,
                  "process_cpu_pct": 100.0 * (proc1 - proc0) / span})
