@@ -69,14 +69,15 @@ class FitConfig:
         degree: curve degree (clamped knot vector).
         max_rounds: midpoint-insertion rounds before fitting gives up (FitError).
         sample_spacing_m: largest spacing of the returned samples [m] (<= 0.05).
-        check_step_cells: sampling step of the collision check, in cells (< 0.5: gaps
-            stay below twice this, under one cell, so every crossed cell is visited).
+        check_step_cells: first sampling step of the collision check, in cells; spans
+            are sampled finer until no gap exceeds 0.9 cell, so that every cell the
+            curve crosses is visited.
     """
 
     degree: int = 3
     max_rounds: int = 12
     sample_spacing_m: float = 0.05
-    check_step_cells: float = 0.25
+    check_step_cells: float = 0.5
 
     def validate(self) -> None:
         """Raise ValueError on values the fitter cannot use."""
@@ -86,8 +87,8 @@ class FitConfig:
             raise ValueError(f"max_rounds must be >= 1, got {self.max_rounds}")
         if not 0.0 < self.sample_spacing_m <= 0.05:
             raise ValueError(f"sample_spacing_m must lie in (0, 0.05], got {self.sample_spacing_m}")
-        if not 0.0 < self.check_step_cells < 0.5:
-            raise ValueError(f"check_step_cells must lie in (0, 0.5), got {self.check_step_cells}")
+        if not 0.0 < self.check_step_cells <= 0.9:
+            raise ValueError(f"check_step_cells must lie in (0, 0.9], got {self.check_step_cells}")
 
 
 @dataclass(frozen=True)

@@ -28,6 +28,9 @@ from scipy.interpolate import BSpline
 from ..errors import FitError
 from .config import FitConfig
 
+# Samples closer than one cell cross at most one row and one column boundary per
+# step, which the diagonal test below covers; keep a margin below 1.
+MAX_GAP_CELLS = 0.9
 WorldToCell = Callable[[np.ndarray, np.ndarray], Tuple[np.ndarray, np.ndarray]]
 
 
@@ -67,11 +70,14 @@ class GridChecker:
     Args:
         free: bool (height, width), True where the robot's centre may be.
         world_to_cell: maps x, y arrays [m] to row, col integer arrays.
+        cell_m: cell edge length [m]; consecutive samples must be closer than
+            ``MAX_GAP_CELLS`` of it.
     """
 
-    def __init__(self, free: np.ndarray, world_to_cell: WorldToCell) -> None:
+    def __init__(self, free: np.ndarray, world_to_cell: WorldToCell, cell_m: float) -> None:
         self.free = free
         self.world_to_cell = world_to_cell
+        self.max_gap_m = MAX_GAP_CELLS * cell_m
 
     def _free_at(self, row: np.ndarray, col: np.ndarray) -> np.ndarray:
         h, w = self.free.shape
@@ -158,24 +164,23 @@ def _evaluate(spline: BSpline, u: np.ndarray) -> Tuple[np.ndarray, np.ndarray, n
 
 
 def _span_samples(spline: BSpline, ctrl: np.ndarray, greville: np.ndarray,
-                  step: float) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Sample every span [g_i, g_i+1] with gaps of at most 2 ``step`` [m].
+                  step: float, max_gap: float) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Sample every span [g_i, g_i+1] with gaps of at most ``max_gap`` [m].
 
-    A span starts with one sample per ``step`` of its control-polygon edge; a span
-    with a wider gap (uneven parameter speed) doubles its count until none is left,
-    so with ``step`` below a quarter cell no cell the curve crosses is skipped.
-    Returns parameters, points and span index of every sample.
+    A span starts with one sample per ``step`` [m] of its control-polygon edge; a
+    span with a wider gap (uneven parameter speed) doubles its count until none is
+    left. Returns parameters, points and span index of every sample.
     """
     chord = np.linalg.norm(np.diff(ctrl, axis=0), axis=1)
     counts = np.maximum(np.ceil(chord / step).astype(int), 1)
-    for _ in range(8):
+    for _ in range(12):
         span = np.repeat(np.arange(len(counts)), counts)
         first = np.cumsum(counts) - counts
         frac = (np.arange(len(span)) - first[span]) / counts[span]
         u = np.append(greville[span] + frac * np.diff(greville)[span], greville[-1])
         xy = _points(spline, u)
         gaps = np.linalg.norm(np.diff(xy, axis=0), axis=1)
-        too_wide = np.bincount(span, weights=gaps > 2.0 * step, minlength=len(counts)) > 0
+        too_wide = np.bincount(span, weights=gaps > max_gap, minlength=len(counts)) > 0
         if not too_wide.any():
             break
         counts = np.where(too_wide, counts * 2, counts)
@@ -197,17 +202,26 @@ def _refine(keys: List[int], bad_spans: Sequence[int], degree: int) -> List[int]
     return sorted(keys + new)
 
 
-def _resample(spline: BSpline, u_dense: np.ndarray, xy_dense: np.ndarray, spacing: float,
+def _resample(spline: BSpline, u_check: np.ndarray, spacing: float,
               fit_points: int, rounds: int) -> Curve:
-    """Sample the curve uniformly in arc length at <= ``spacing`` [m]."""
-    ds = np.linalg.norm(np.diff(xy_dense, axis=0), axis=1)
+    """Sample the curve uniformly in arc length at <= ``spacing`` [m].
+
+    The arc-length table comes from the check samples refined fourfold; should a
+    gap still exceed ``spacing`` the sample count grows until none does.
+    """
+    sub = np.linspace(0.0, 1.0, 4, endpoint=False)
+    u_dense = np.append((u_check[:-1, None] + np.diff(u_check)[:, None] * sub).ravel(), u_check[-1])
+    ds = np.linalg.norm(np.diff(_points(spline, u_dense), axis=0), axis=1)
     s_dense = np.concatenate([[0.0], np.cumsum(ds)])
-    length = float(s_dense[-1])
-    n = max(int(math.ceil(length / (0.9 * spacing))) + 1, 2)
-    s = np.linspace(0.0, length, n)
     keep = np.concatenate([[True], ds > 1e-12])
-    u = np.interp(s, s_dense[keep], u_dense[keep])
-    xy, d1, d2 = _evaluate(spline, u)
+    length = float(s_dense[-1])
+    n = max(int(math.ceil(length / (0.95 * spacing))) + 1, 2)
+    for _ in range(20):
+        s = np.linspace(0.0, length, n)
+        xy, d1, d2 = _evaluate(spline, np.interp(s, s_dense[keep], u_dense[keep]))
+        if np.linalg.norm(np.diff(xy, axis=0), axis=1).max(initial=0.0) <= spacing:
+            break
+        n = int(n * 1.05) + 1
     speed = np.linalg.norm(d1, axis=1)
     yaw = np.arctan2(d1[:, 1], d1[:, 0])
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -225,7 +239,8 @@ def fit_path(polyline: np.ndarray, keys: List[int], checker: GridChecker, cfg: F
         keys: indices into ``polyline`` of the initial fit points (must include 0 and n-1).
         checker: the configuration-space test.
         cfg: degree, rounds, output spacing.
-        check_step_m: sampling step of the collision check [m] (below half a cell).
+        check_step_m: first sampling step of the collision check [m]; spans are
+            sampled finer until no gap exceeds ``checker.max_gap_m``.
         robot: robot id, for error messages.
         weights: optional NURBS weight per polyline point (default 1).
 
@@ -239,10 +254,10 @@ def fit_path(polyline: np.ndarray, keys: List[int], checker: GridChecker, cfg: F
     for rounds in range(1, cfg.max_rounds + 1):
         ctrl = polyline[keys]
         spline, greville = _build(ctrl, weights[keys], cfg.degree)
-        u, xy, span = _span_samples(spline, ctrl, greville, check_step_m)
+        u, xy, span = _span_samples(spline, ctrl, greville, check_step_m, checker.max_gap_m)
         hit = checker.hits(xy)
         if not hit.any():
-            return _resample(spline, u, xy, cfg.sample_spacing_m, len(keys), rounds)
+            return _resample(spline, u, cfg.sample_spacing_m, len(keys), rounds)
         refined = _refine(keys, np.unique(span[hit]).tolist(), cfg.degree)
         if len(refined) == len(keys):
             break

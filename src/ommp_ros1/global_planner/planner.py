@@ -98,7 +98,7 @@ class GlobalPlanner:
         self.coarse = GridSearch(coarsen_cost(self.grid.base_cost, factor) > 0, weight) if factor > 1 else None
         self.clearance = grid_map.clearance
         self.coarse_clearance = coarsen_min(self.clearance, factor) if factor > 1 else None
-        self.checker = GridChecker(self.free, grid_map.world_to_cell)
+        self.checker = GridChecker(self.free, grid_map.world_to_cell, res)
 
     def cell_of(self, robot: str, what: str, pose: PoseLike) -> Tuple[int, int]:
         """The free cell of a start or goal.

@@ -15,7 +15,7 @@ from .conftest import RES, island_map
 
 def _checker(free):
     grid = island_map()
-    return GridChecker(free, grid.world_to_cell)
+    return GridChecker(free, grid.world_to_cell, grid.resolution)
 
 
 def _open(h=40, w=40):
