@@ -149,6 +149,7 @@ def _bases_worker(port: int, broker_pid: int, channels: List[str], t_start: floa
         _sleep_until(t_end)
         after, cpu1 = [b.state().commands_received for b in bases], _proc_cpu_s()
         broker1 = _cpu_of(broker_pid)
+        time.sleep(1.0)  # let the drivers stop first, so they do not log a feedback fault
     finally:
         for base in bases:
             base.close()

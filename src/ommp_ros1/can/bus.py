@@ -82,6 +82,9 @@ def _open_once(kwargs: dict) -> can.BusABC:
         # python-can's socketcand client spins on connect() for 10 s without
         # sleeping when the server is absent; probe first so our retry owns the wait.
         _probe_tcp(kwargs.get("host"), kwargs.get("port"))
+        # It also warns "Got incomplete message" whenever TCP splits a frame across
+        # two reads, which is normal under load and reassembled; keep real errors only.
+        logging.getLogger("can.interfaces.socketcand.socketcand").setLevel(logging.ERROR)
     return can.Bus(ignore_config=True, **kwargs)
 
 

@@ -305,7 +305,9 @@ class BaseDriver:
                 self._send(fr.ControlModeCommand(fr.MODE_CAN))
             shift = self._phase_shift(next_tick, cmd_time) if fresh else 0.0
             next_tick += self._period + shift
-            if next_tick < now:  # fell behind (suspended): resume, do not burst
+            # Late by up to two periods (a busy machine): catch up on the grid, which keeps
+            # the rate. Later than that (suspended): resume from now rather than burst.
+            if next_tick < now - 2.0 * self._period:
                 next_tick = now + self._period
 
     def _phase_shift(self, tick: float, cmd_time: Optional[float]) -> float:
