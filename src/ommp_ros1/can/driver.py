@@ -168,7 +168,9 @@ class BaseDriver:
         self._last_motion: Optional[float] = None
         self._last_motion_stamp: Optional[float] = None
         self._twist = (0.0, 0.0)
-        self._odom = Odometry(self._base.track_m, max_step_m=self._base.max_linear_mps * 0.5)
+        # a larger 0x311 step than the base can drive between two feedback frames is a glitch
+        self._odom = Odometry(self._base.track_m,
+                              max_step_m=self._base.max_linear_mps * config.feedback_timeout_s)
         self._motors: Dict[int, Dict[str, float]] = {}
         self._counts: collections.Counter = collections.Counter()
         self._rx_rates = _RateMeter(now)
@@ -342,6 +344,8 @@ class BaseDriver:
                          getattr(self._bus, "channel_info", "bus"), now - last)
             self._state = DriverState.FAULT
             self._counts["feedback_faults"] += 1
+            # the base may be rebooting: its 0x311 counters restart, so re-baseline them
+            self._odom.reset(self._odom.pose)
 
     def _enable_due(self, now: float) -> bool:
         if self._state is DriverState.RUNNING or now < self._next_enable:

@@ -195,3 +195,17 @@ def test_timing_samples_are_kept_for_the_benchmark(make_bus):
         drive(driver, 0.1, 0.1, 0.6)
         assert 0 < len(driver.latencies_s) <= 100 and len(driver.periods_s) == 100
         assert all(0 <= x < 0.1 for x in driver.latencies_s)
+
+
+def test_odometer_odometry_survives_a_base_reboot(make_bus):
+    with FakeBase(make_bus(), FakeBaseConfig()) as base, \
+            BaseDriver(make_bus(), DriverConfig(odometry_source="odometer")) as driver:
+        wait_for(lambda: driver.state is DriverState.RUNNING)
+        drive(driver, 0.3, 0.3, 0.6)
+        before = driver.odometry().pose.x
+        base.reboot()  # counters restart from zero after the silence
+        wait_for(lambda: not base.state().rebooting, timeout=1.0)
+        drive(driver, 0.3, 0.3, 0.5)
+        odom, truth = driver.odometry().pose, base.true_pose()
+        assert odom.x > before  # no jump back to the restarted counters
+        assert odom.x == pytest.approx(truth.x, abs=0.03)
