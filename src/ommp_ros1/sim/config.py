@@ -31,6 +31,9 @@ class SimConfig:
             ``id`` (fixed order by position in the robots file, for comparison).
         replan: False switches Algorithm 3 off (``--no-replan``).
         replan_cooldown_s: a robot asks the global planner at most this often [s].
+        replan_min_remaining_m: no replanning with less than this left to drive [m]:
+            near its goal a detour cannot pay off, and a new path of a few
+            centimetres from a moving robot leaves it no room to stop.
         arrival_tolerance_m: a robot has arrived within this distance of its goal [m] ...
         arrival_speed_mps: ... with both wheels slower than this [m/s].
         stall_time_s: no robot's distance to its goal dropping by ``progress_min_m``
@@ -50,6 +53,7 @@ class SimConfig:
     priority: str = "remaining"
     replan: bool = True
     replan_cooldown_s: float = 2.0
+    replan_min_remaining_m: float = 3.0
     arrival_tolerance_m: float = 0.15
     arrival_speed_mps: float = 0.1
     stall_time_s: float = 15.0
@@ -71,7 +75,7 @@ class SimConfig:
             raise ValueError(f"message_delay_periods must be >= 0, got {self.message_delay_periods}")
         if self.priority not in PRIORITIES:
             raise ValueError(f"priority must be one of {', '.join(PRIORITIES)}, got {self.priority!r}")
-        for name in ("replan_cooldown_s", "arrival_tolerance_m", "arrival_speed_mps", "stall_time_s",
+        for name in ("replan_cooldown_s", "replan_min_remaining_m", "arrival_tolerance_m", "arrival_speed_mps", "stall_time_s",
                      "progress_min_m", "progress_cell_m", "yield_after_s"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")

@@ -244,6 +244,8 @@ class Fleet:
             fresh[robot.id] = robot.published(plan, radius, speed)
             if plan.replan:
                 self._request_replan(robot)
+            robot.flags += bool(plan.replan and not robot.flag_up)
+            robot.flag_up = bool(plan.replan)
         self._history.append(fresh)
 
     def _planning_order(self) -> List[SimRobot]:
@@ -279,7 +281,8 @@ class Fleet:
             return
         if self.now - robot.last_request < self.config.replan_cooldown_s:
             return
-        robot.flags += 1
+        if robot.weight() < self.config.replan_min_remaining_m:
+            return
         robot.last_request = self.now
         self._pending[robot.id] = robot.planner.trigger.reason
 
@@ -292,8 +295,17 @@ class Fleet:
         self._pending.clear()
 
     def _replan(self, robot: SimRobot, why: str, inbox: Dict[str, TrajectoryObstacle]) -> None:
-        avoid = [o.xy for o in inbox.values() if o.id != robot.id and self._outranked_by(robot, o)
-                 and float(np.min(np.hypot(*(o.xy - robot.xy).T))) <= self.table.radius]
+        # Algorithm 3's regions: where the higher-priority neighbours will be over the
+        # horizon (their trajectories) and the part of their global paths they publish
+        # (the "common set" that raised the flag), so the search looks for another way.
+        avoid = []
+        for o in inbox.values():
+            if o.id == robot.id or not self._outranked_by(robot, o):
+                continue
+            if float(np.min(np.hypot(*(o.xy - robot.xy).T))) <= self.table.radius:
+                avoid.append(o.xy)
+                if o.path_xy is not None:
+                    avoid.append(o.path_xy)
         avoid_xy = np.concatenate(avoid) if avoid else None
         goal = robot.spec.goal
         try:

@@ -46,7 +46,7 @@ def quantiles_ms(times_s: Sequence[float]) -> Dict[str, Optional[float]]:
 
 @dataclass
 class Contact:
-    """A collision (two discs) or an obstacle contact (one disc and the map)."""
+    """A collision (two discs) or an obstacle contact (one disc and the map); depth is the deepest."""
 
     t: float
     robots: List[str]
@@ -72,7 +72,7 @@ class SafetyMonitor:
     window_min_m: float = math.inf
     collisions: List[Contact] = field(default_factory=list)
     obstacle_contacts: List[Contact] = field(default_factory=list)
-    _touching: set = field(default_factory=set)
+    _touching: dict = field(default_factory=dict)
     _on_obstacle: set = field(default_factory=set)
 
     def tick(self, t: float, xy: np.ndarray) -> None:
@@ -98,11 +98,17 @@ class SafetyMonitor:
         if smallest < limit:
             for i, j in zip(*np.nonzero(np.triu(d2 < limit * limit, 1))):
                 close.add((int(i), int(j)))
-        for i, j in close - self._touching:  # a new contact, not the same one continuing
-            mid = 0.5 * (xy[i] + xy[j])
-            self.collisions.append(Contact(t, [self.ids[i], self.ids[j]], float(mid[0]), float(mid[1]),
-                                           2 * self.radius_m - math.sqrt(float(d2[i, j]))))
-        self._touching = close
+        ongoing = {}
+        for i, j in close:
+            depth = 2 * self.radius_m - math.sqrt(float(d2[i, j]))
+            contact = self._touching.get((i, j))
+            if contact is None:  # a new contact, not the same one continuing
+                mid = 0.5 * (xy[i] + xy[j])
+                contact = Contact(t, [self.ids[i], self.ids[j]], float(mid[0]), float(mid[1]), depth)
+                self.collisions.append(contact)
+            contact.depth_m = max(contact.depth_m, depth)
+            ongoing[(i, j)] = contact
+        self._touching = ongoing
 
     def _obstacles(self, t: float, xy: np.ndarray) -> None:
         rows, cols = self.grid.world_to_cell(xy[:, 0], xy[:, 1])

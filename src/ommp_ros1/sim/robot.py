@@ -56,7 +56,8 @@ class SimRobot:
     arrived_at: Optional[float] = None
     last_plan: Optional[LocalPlan] = None
     replans: int = 0
-    flags: int = 0
+    flags: int = 0  # times the replan flag rose
+    flag_up: bool = False
     last_request: float = -math.inf
     solve_s: List[float] = field(default_factory=list)
     fallbacks: int = 0
