@@ -12,7 +12,7 @@ and are nobody's neighbour.
 """
 from __future__ import annotations
 
-from typing import Dict, List, Sequence
+from typing import Dict, List, Sequence, Tuple
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -92,3 +92,14 @@ class DistanceTable:
         """Every robot's neighbours within the radius, by id."""
         sets = neighbour_sets(self.xy, self.radius, self.method)
         return {r: [self.robots[j] for j in sets[i]] for i, r in enumerate(self.robots)}
+
+    def neighbours_with_distance(self) -> Dict[str, List[Tuple[str, float]]]:
+        """Every robot's neighbours within the radius with their distances [m], nearest first."""
+        sets = neighbour_sets(self.xy, self.radius, self.method)
+        out: Dict[str, List[Tuple[str, float]]] = {}
+        for i, robot in enumerate(self.robots):
+            near = sets[i]
+            dist = np.hypot(*(self.xy[near] - self.xy[i]).T) if len(near) else np.empty(0)
+            order = np.argsort(dist, kind="stable")
+            out[robot] = [(self.robots[near[k]], float(dist[k])) for k in order]
+        return out

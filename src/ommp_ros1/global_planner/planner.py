@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 import time
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Dict, Iterable, Optional, Sequence, Tuple, Union
 
 import numpy as np
@@ -128,7 +128,8 @@ class GlobalPlanner:
         return self._plan(robot, start, goal, None)
 
     def replan(self, robot: str, position: PoseLike, goal: PoseLike,
-               avoid_xy: Optional[np.ndarray] = None) -> GlobalPath:
+               avoid_xy: Optional[np.ndarray] = None,
+               region_radius_m: Optional[float] = None) -> GlobalPath:
         """Algorithm 3's search: plan from ``position`` with the regions around ``avoid_xy`` avoided.
 
         Args:
@@ -136,6 +137,7 @@ class GlobalPlanner:
                 horizon; cells within ``replan.region_radius_m`` of them cost
                 ``replan.region_cost`` (or are closed). The map is never changed:
                 the costs are a per-search copy, so nothing needs restoring.
+            region_radius_m: radius of each region [m] (default ``replan.region_radius_m``).
 
         Raises:
             The errors of ``plan``; in ``closed`` mode NoPathFound when the regions
@@ -143,8 +145,12 @@ class GlobalPlanner:
         """
         start_cell = self.cell_of(robot, "start", position)
         goal_cell = self.cell_of(robot, "goal", goal)
-        cost = avoid_cost(self.map, self.grid.base_cost, avoid_xy, self.config.replan,
-                          keep=(start_cell, goal_cell))
+        cfg = self.config.replan
+        if region_radius_m is not None:
+            if not (math.isfinite(region_radius_m) and region_radius_m >= 0):
+                raise ValueError(f"region_radius_m must be finite and >= 0, got {region_radius_m}")
+            cfg = replace(cfg, region_radius_m=float(region_radius_m))
+        cost = avoid_cost(self.map, self.grid.base_cost, avoid_xy, cfg, keep=(start_cell, goal_cell))
         return self._plan(robot, position, goal, cost)
 
     def plan_fleet(self, robots: Iterable) -> Dict[str, Union[GlobalPath, PlannerError]]:
