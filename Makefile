@@ -5,7 +5,7 @@ SCENARIO ?= warehouse
 ROBOTS ?= 8
 RVIZ ?= 0
 
-.PHONY: setup ws demo test unit rostest lint bench clean
+.PHONY: setup ws demo test unit rostest lint bench clean screenshot
 
 setup:
 	@bash scripts/setup.sh
@@ -15,6 +15,10 @@ ws: setup
 
 demo: setup
 	@bash scripts/demo.sh "$(SCENARIO)" "$(ROBOTS)" "$(RVIZ)"
+
+# rviz under Xvfb -> docs/rviz.png, of the running fleet or of BAG=run.bag.
+screenshot: setup
+	@bash scripts/screenshot.sh $(if $(BAG),--bag "$(BAG)") --out "$(or $(OUT),docs/rviz.png)"
 
 test: setup lint unit rostest
 
