@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 
 import rospy
 import tf2_ros
@@ -70,6 +71,7 @@ def main() -> None:
         bus = open_bus(params, timeout_s=float(rospy.get_param("~bus_timeout", 10.0)))
     except OmmpError as err:
         rospy.logfatal("base_driver: %s", err)
+        time.sleep(0.5)  # rosout publishes from a queue: let the fatal reach /rosout first
         sys.exit(1)
     driver = BaseDriver(bus, config).start()
 

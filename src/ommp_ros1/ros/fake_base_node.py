@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 
 import rospy
 from geometry_msgs.msg import PoseStamped
@@ -49,6 +50,7 @@ def main() -> None:
         bus = open_bus(params, timeout_s=float(rospy.get_param("~bus_timeout", 10.0)))
     except (OmmpError, TypeError, ValueError) as err:
         rospy.logfatal("fake_base: %s", err)
+        time.sleep(0.5)  # rosout publishes from a queue: let the fatal reach /rosout first
         sys.exit(1)
     base = FakeBase(bus, config).start()
 
