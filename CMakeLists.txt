@@ -35,6 +35,7 @@ catkin_install_python(PROGRAMS
   nodes/base_driver
   nodes/fake_base
   nodes/can_bus
+  nodes/global_planner
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
 )
 
