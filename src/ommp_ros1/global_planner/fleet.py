@@ -197,7 +197,7 @@ class FleetService:
         try:
             path = self.planner.plan(robot, start, goal)
         except PlannerError as err:
-            log.warning("%s", err)
+            log.debug("%s", err)
             return Outcome(robot, "plan", self.path(robot), self.revision(robot), error=err)
         return self._adopt(robot, "plan", path)
 
@@ -205,7 +205,7 @@ class FleetService:
         try:
             new = self.planner.replan(robot, position, self._goal[robot], avoid, radius)
         except PlannerError as err:
-            log.warning("%s", err)
+            log.debug("%s", err)
             return Outcome(robot, "replan", self.path(robot), self.revision(robot), error=err)
         old = self.path(robot)
         if old is None:

@@ -1,0 +1,222 @@
+"""``global_planner``: one per fleet; plans every robot, keeps neighbour sets, serves replans.
+
+Parameters:
+    ~scenario (str): a shipped scenario (map + robots); or
+    ~map (str) and ~robots (str): map_server YAML and robots YAML; with ~map
+        empty the map is taken from the latched ``map`` topic.
+    ~planner (dict): ``GlobalPlannerConfig`` (config/global_planner.yaml); the
+        robot radius defaults to the robots file's.
+    ~frame_id (str, "map"): frame of the published paths.
+    ~rebroadcast_rate (float, 1.0 Hz): how often every path is published again.
+    ~neighbour_rate (float, 10.0 Hz): how often the neighbour sets are published.
+    ~v_ref (float, 0.5 m/s): speed of the travel-time choice before a robot has moved.
+Subscribes (per robot id): ``<id>/state`` (RobotState), ``<id>/goal`` (PoseStamped,
+    so rviz's "2D Nav Goal" works through a remap), ``<id>/replan_request``
+    (ReplanRequest), ``<id>/local_trajectory`` (LocalTrajectory, for T_opti/S_pred).
+Publishes (per robot id): ``<id>/global_path`` (nav_msgs/Path, latched),
+    ``<id>/weighted_path`` (WeightedPath, latched), ``<id>/planner_status``
+    (PlannerStatus, latched), ``<id>/neighbours`` (NeighbourSet).
+Planning runs in ``FleetService``'s worker thread, so state callbacks and the
+neighbour timer never wait for it. A robot that cannot be planned gets a status
+naming the robot and the cell, keeps its previous path (or none), and every
+other robot is served as before. A broken map, robots file or config ends the
+node at start-up with a fatal log and exit status 1.
+"""
+from __future__ import annotations
+
+import sys
+from typing import Dict, Optional, Tuple
+
+import numpy as np
+import rospy
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import OccupancyGrid, Path
+from ommp_ros1.msg import (LocalTrajectory, NeighbourSet, PlannerStatus, ReplanRequest,
+                           RobotState, WeightedPath)
+
+from ..config import from_dict
+from ..errors import (FitError, GoalOccupied, NoPathFound, OmmpError, OutsideMap, PlannerError,
+                      StartOccupied)
+from ..geometry import Pose2D
+from ..global_planner import GlobalPath, GlobalPlanner, GlobalPlannerConfig
+from ..global_planner.fleet import FleetService, Outcome
+from ..gridmap import GridMap
+from ..mapfile import load_map
+from ..scenario import load_robots, shipped_paths
+from . import logbridge
+from .conversions import msg_to_pose, pose_to_msg
+
+CODES = ((StartOccupied, PlannerStatus.START_OCCUPIED), (GoalOccupied, PlannerStatus.GOAL_OCCUPIED),
+         (OutsideMap, PlannerStatus.OUTSIDE_MAP), (NoPathFound, PlannerStatus.NO_PATH),
+         (FitError, PlannerStatus.FIT_FAILED))
+
+
+def path_msgs(path: GlobalPath, frame_id: str, stamp: rospy.Time, revision: int,
+              replanned: bool) -> Tuple[Path, WeightedPath]:
+    """A GlobalPath as nav_msgs/Path and as WeightedPath (same poses)."""
+    plain = Path()
+    plain.header.frame_id, plain.header.stamp = frame_id, stamp
+    for (x, y), yaw in zip(path.xy, path.yaw):
+        pose = PoseStamped()
+        pose.header = plain.header
+        pose.pose = pose_to_msg(Pose2D(float(x), float(y), float(yaw)))
+        plain.poses.append(pose)
+    weighted = WeightedPath(robot_id=path.robot, revision=revision, replanned=replanned, path=plain,
+                            weight=path.weight.tolist(), curvature=path.curvature.tolist())
+    weighted.header = plain.header
+    return plain, weighted
+
+
+def status_code(outcome: Outcome) -> int:
+    """The PlannerStatus code of an outcome."""
+    if outcome.rejected:
+        return PlannerStatus.REPLAN_REJECTED
+    for kind, code in CODES:
+        if isinstance(outcome.error, kind):
+            return code
+    return PlannerStatus.NO_PATH if isinstance(outcome.error, PlannerError) else PlannerStatus.OK
+
+
+def grid_from_msg(msg: OccupancyGrid) -> GridMap:
+    """A nav_msgs/OccupancyGrid as a GridMap (same row order)."""
+    origin = msg_to_pose(msg.info.origin)
+    data = np.asarray(msg.data, dtype=np.int8).reshape(msg.info.height, msg.info.width)
+    return GridMap(data, float(msg.info.resolution), (origin.x, origin.y, origin.yaw), source="map topic")
+
+
+class GlobalPlannerNode:
+    """Wires a FleetService to the fleet's topics."""
+
+    def __init__(self, grid: GridMap, robots, config: GlobalPlannerConfig) -> None:
+        self.frame_id = rospy.get_param("~frame_id", "map")
+        self.service = FleetService(GlobalPlanner(grid, config), robots, self._on_outcome,
+                                    config.comm_radius_m, float(rospy.get_param("~v_ref", 0.5)))
+        self.radius = config.comm_radius_m
+        self._replanned: Dict[str, bool] = {}
+        self.pub: Dict[str, Dict[str, rospy.Publisher]] = {}
+        for rid in self.service.robots:
+            self.pub[rid] = {
+                "path": rospy.Publisher(f"{rid}/global_path", Path, queue_size=1, latch=True),
+                "weighted": rospy.Publisher(f"{rid}/weighted_path", WeightedPath, queue_size=1, latch=True),
+                "status": rospy.Publisher(f"{rid}/planner_status", PlannerStatus, queue_size=4, latch=True),
+                "neighbours": rospy.Publisher(f"{rid}/neighbours", NeighbourSet, queue_size=1),
+            }
+            rospy.Subscriber(f"{rid}/state", RobotState, self._on_state, rid, queue_size=4)
+            rospy.Subscriber(f"{rid}/goal", PoseStamped, self._on_goal, rid, queue_size=2)
+            rospy.Subscriber(f"{rid}/replan_request", ReplanRequest, self._on_replan, rid, queue_size=2)
+            rospy.Subscriber(f"{rid}/local_trajectory", LocalTrajectory, self._on_trajectory, rid,
+                             queue_size=1)
+        self.service.start()
+        self.service.plan_all()
+        rospy.Timer(rospy.Duration(1.0 / float(rospy.get_param("~neighbour_rate", 10.0))),
+                    self._publish_neighbours)
+        rospy.Timer(rospy.Duration(1.0 / float(rospy.get_param("~rebroadcast_rate", 1.0))),
+                    self._rebroadcast)
+
+    def shutdown(self) -> None:
+        """Stop the planning worker."""
+        self.service.stop()
+
+    # -- callbacks (rospy threads) ---------------------------------------------
+    def _on_state(self, msg: RobotState, rid: str) -> None:
+        stamp = msg.header.stamp.to_sec() if not msg.header.stamp.is_zero() else rospy.get_time()
+        try:
+            self.service.update_state(rid, msg.pose.x, msg.pose.y, stamp)
+        except ValueError as err:
+            rospy.logwarn_throttle(5.0, f"global_planner: {err}; state ignored")
+
+    def _on_goal(self, msg: PoseStamped, rid: str) -> None:
+        if msg.header.frame_id and msg.header.frame_id.lstrip("/") != self.frame_id:
+            self._status(rid, PlannerStatus.NO_PATH, f"robot {rid}: goal in frame "
+                         f"{msg.header.frame_id!r}, expected {self.frame_id!r}; ignored")
+            return
+        rospy.loginfo(f"global_planner: new goal for robot {rid}: "
+                      f"({msg.pose.position.x:.2f}, {msg.pose.position.y:.2f})")
+        self.service.set_goal(rid, (msg.pose.position.x, msg.pose.position.y))
+
+    def _on_replan(self, msg: ReplanRequest, rid: str) -> None:
+        avoid = np.array([[p.x, p.y] for p in msg.avoid], dtype=float).reshape(-1, 2)
+        radius: Optional[float] = msg.avoid_radius if msg.avoid_radius > 0 else None
+        self.service.replan(rid, (msg.pose.x, msg.pose.y), avoid, radius)
+
+    def _on_trajectory(self, msg: LocalTrajectory, rid: str) -> None:
+        if msg.points:
+            end = msg.points[-1]
+            self.service.update_local_trajectory(rid, (end.x, end.y), end.t - msg.points[0].t)
+
+    # -- outputs ---------------------------------------------------------------
+    def _on_outcome(self, outcome: Outcome) -> None:
+        code = status_code(outcome)
+        if outcome.error is not None:
+            rospy.logwarn(f"global_planner: {outcome.error}; robot {outcome.robot} keeps its "
+                          f"{'previous path' if outcome.path is not None else 'lack of a path'}")
+            self._status(outcome.robot, code, str(outcome.error))
+            return
+        if outcome.rejected:
+            choice = outcome.choice
+            self._status(outcome.robot, code, f"robot {outcome.robot}: replan not faster "
+                         f"(T_new {choice.t_new_s:.1f} s >= T_old {choice.t_old_s:.1f} s); old path kept")
+            return
+        self._replanned[outcome.robot] = outcome.kind == "replan"
+        self._publish_path(outcome.robot)
+        self._status(outcome.robot, code, f"robot {outcome.robot}: path revision {outcome.revision}, "
+                     f"{outcome.path.length_m:.2f} m")
+
+    def _status(self, rid: str, code: int, message: str) -> None:
+        msg = PlannerStatus(robot_id=rid, code=code, message=message)
+        msg.header.stamp = rospy.Time.now()
+        self.pub[rid]["status"].publish(msg)
+
+    def _publish_path(self, rid: str) -> None:
+        path = self.service.path(rid)
+        if path is None:
+            return
+        plain, weighted = path_msgs(path, self.frame_id, rospy.Time.now(), self.service.revision(rid),
+                                    self._replanned.get(rid, False))
+        self.pub[rid]["path"].publish(plain)
+        self.pub[rid]["weighted"].publish(weighted)
+
+    def _rebroadcast(self, _event) -> None:
+        for rid in self.service.robots:
+            self._publish_path(rid)
+
+    def _publish_neighbours(self, _event) -> None:
+        stamp = rospy.Time.now()
+        for rid, near in self.service.neighbours().items():
+            msg = NeighbourSet(robot_id=rid, radius=self.radius, neighbours=[n for n, _ in near],
+                               distance=[d for _, d in near])
+            msg.header.stamp, msg.header.frame_id = stamp, self.frame_id
+            self.pub[rid]["neighbours"].publish(msg)
+
+
+def _load() -> Tuple[GridMap, list, float]:
+    """The map, the robots and their radius, from the parameters (or the map topic)."""
+    name = rospy.get_param("~scenario", "") or ""
+    map_path, robots_path = (str(p) for p in shipped_paths(name)) if name else (
+        rospy.get_param("~map", "") or "", rospy.get_param("~robots", "") or "")
+    if not robots_path:
+        raise OmmpError("global_planner: set ~scenario, or ~robots (with ~map or the map topic)")
+    robots, radius = load_robots(robots_path)
+    if map_path:
+        return load_map(map_path), robots, radius
+    rospy.loginfo("global_planner: waiting for the map topic")
+    return grid_from_msg(rospy.wait_for_message("map", OccupancyGrid)), robots, radius
+
+
+def main() -> None:
+    """Run the node."""
+    rospy.init_node("global_planner")
+    logbridge.attach()
+    try:
+        grid, robots, radius = _load()
+        params = dict(rospy.get_param("~planner", {}) or {})
+        params.setdefault("robot_radius_m", radius)
+        config = from_dict(GlobalPlannerConfig, params, "~planner")
+    except OmmpError as err:
+        rospy.logfatal(f"global_planner: {err}")
+        sys.exit(1)
+    node = GlobalPlannerNode(grid, robots, config)
+    rospy.loginfo(f"global_planner: {len(node.service.robots)} robots on a {grid.width} x {grid.height} "
+                  f"map at {grid.resolution:g} m; planning")
+    rospy.on_shutdown(node.shutdown)
+    rospy.spin()
