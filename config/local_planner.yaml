@@ -46,7 +46,7 @@ static:
 solver:
   name: fatrop
   fallback: ipopt
-  jit: false
+  jit: true
   cache_dir: ''
   max_iter: 100
   tolerance: 1.0e-05

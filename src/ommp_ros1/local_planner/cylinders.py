@@ -19,7 +19,7 @@ import numpy as np
 
 from ..errors import InvalidState
 
-_EPS = 1e-9
+_EPS = 1e-300
 
 
 def resample(times: np.ndarray, xy: np.ndarray, at: np.ndarray, what: str = "trajectory") -> np.ndarray:
@@ -50,7 +50,8 @@ def segment_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     d = np.asarray(b, dtype=float) - a
     tau = np.clip(-np.sum(a * d, axis=-1) / np.maximum(np.sum(d * d, axis=-1), _EPS), 0.0, 1.0)
     closest = a + tau[..., None] * d
-    return np.hypot(closest[..., 0], closest[..., 1])
+    ends = np.minimum(np.hypot(a[..., 0], a[..., 1]), np.hypot(a[..., 0] + d[..., 0], a[..., 1] + d[..., 1]))
+    return np.minimum(np.hypot(closest[..., 0], closest[..., 1]), ends)  # exact for tiny segments too
 
 
 def min_separation(p_times: np.ndarray, p_xy: np.ndarray, o_times: np.ndarray,

@@ -50,6 +50,8 @@ from .model import NU, NX, discrete_dynamics
 LOG = logging.getLogger(__name__)
 NXA = NX + 2  # augmented state: model state + previous position
 _FAR = 1.0e3  # distance of padding obstacles [m]
+_FEAS_TOL = 1e-5  # accepted constraint violation of a solution (m, m/s, rad)
+_OPT_FLAG = "-O1"  # -O2 compiles the K = 10 NLP in ~2 min on this machine for little gain
 
 
 @dataclass
@@ -103,9 +105,9 @@ class NlpResult:
     iterations: int
 
 
-def empty_input(config: LocalPlannerConfig, slots: int) -> NlpInput:
+def empty_input(config: LocalPlannerConfig, slots: int, sectors: int) -> NlpInput:
     """An input with every obstacle slot padded far away and no static half-plane."""
-    n, s = config.horizon.matching_points, config.static.sectors
+    n, s = config.horizon.matching_points, sectors
     planes = np.zeros((n + 1, s, 3))
     planes[..., 2] = -1.0  # 0 >= -1: always satisfied
     return NlpInput(
@@ -122,17 +124,18 @@ class LocalNlp:
         config: the local planner configuration.
         slots: number of obstacle slots K (absent obstacles are padded far away).
         solver: "fatrop" or "ipopt".
+        sectors: static half-planes per matching point (0 without a map).
     """
 
-    def __init__(self, config: LocalPlannerConfig, slots: int, solver: str) -> None:
-        self.config, self.slots, self.solver_name = config, slots, solver
+    def __init__(self, config: LocalPlannerConfig, slots: int, solver: str, sectors: int) -> None:
+        self.config, self.slots, self.solver_name, self.sectors = config, slots, solver, sectors
         self.n = config.horizon.matching_points
         self._build()
         self._lam: Optional[Dict[str, ca.DM]] = None
 
     # ---- construction -------------------------------------------------------------
     def _build(self) -> None:
-        cfg, n, k_slots, s_sec = self.config, self.n, self.slots, self.config.static.sectors
+        cfg, n, k_slots, s_sec = self.config, self.n, self.slots, self.sectors
         F = discrete_dynamics(cfg.model, cfg.horizon.step_s)
         P = _Params(n, k_slots, s_sec)
         xs = [ca.SX.sym(f"X{k}", NXA) for k in range(n + 1)]
@@ -168,6 +171,7 @@ class LocalNlp:
         self.equality = eq
         nlp = {"x": ca.vertcat(*w), "p": P.vector, "f": cost, "g": ca.vertcat(*g)}
         self.solver = _make_solver(self.solver_name, nlp, eq, cfg, self._cache_key())
+        self._constraints = ca.Function("g", [nlp["x"], nlp["p"]], [nlp["g"]])
         self._bounds(eq)
 
     def _distances(self, P: "_Params", k: int, p_a: ca.SX, p_b: ca.SX) -> ca.SX:
@@ -177,7 +181,7 @@ class LocalNlp:
 
     def _planes(self, P: "_Params", k: int, p: ca.SX) -> ca.SX:
         """Static half-planes (sets k-1 and k), then the goal line, all >= 0."""
-        rows = [P.plane(kk, i) for kk in (k - 1, k) for i in range(self.config.static.sectors)]
+        rows = [P.plane(kk, i) for kk in (k - 1, k) for i in range(self.sectors)]
         line = P.goal_line[2] - P.goal_line[0] * p[0] - P.goal_line[1] * p[1]
         return ca.vertcat(*[r[0] * p[0] + r[1] * p[1] - r[2] for r in rows], line)
 
@@ -207,6 +211,9 @@ class LocalNlp:
         ul, uu = [-lim.wheel_accel_mps2] * NU, [lim.wheel_accel_mps2] * NU
         self.lbx = np.array((xl + ul) * self.n + xl)
         self.ubx = np.array((xu + uu) * self.n + xu)
+        # X_0 is fixed by the initial-state equality; a bound on it as well leaves an
+        # interior-point method no interior when the robot is at its speed limit.
+        self.lbx[:NXA], self.ubx[:NXA] = -np.inf, np.inf
         self.lbg0 = np.zeros(len(eq))
         self.ubg0 = np.where(eq, 0.0, np.inf)
         # Row indices of every CBF constraint, (N, K), to switch slots hard/soft.
@@ -214,11 +221,11 @@ class LocalNlp:
         for k in range(self.n):
             idx += NXA * (2 if k == 0 else 1)
             rows.append(np.arange(idx, idx + self.slots))
-            idx += self.slots + (2 * self.config.static.sectors + 1 if k >= 1 else 0)
+            idx += self.slots + (2 * self.sectors + 1 if k >= 1 else 0)
         self._cbf_rows = np.array(rows, dtype=int).reshape(self.n, self.slots)
 
     def _cache_key(self) -> str:
-        blob = json.dumps([asdict(self.config), self.slots, self.solver_name, ca.__version__],
+        blob = json.dumps([asdict(self.config), self.slots, self.sectors, self.solver_name, ca.__version__],
                           sort_keys=True, default=str)
         return hashlib.sha1(blob.encode()).hexdigest()[:16]
 
@@ -244,12 +251,22 @@ class LocalNlp:
                              time.perf_counter() - start, 0)
         elapsed = time.perf_counter() - start
         stats = self.solver.stats()
-        ok = bool(stats.get("success", False))
+        w = np.asarray(sol["x"]).ravel()
+        # fatrop reports 1 when it stops at its acceptable tolerance; such a point is
+        # used only if every constraint holds, which is checked here for all solvers.
+        status = str(stats.get("return_status", ""))
+        converged = bool(stats.get("success", False)) or (self.solver_name == "fatrop" and status == "1")
+        ok = converged and self.violation(w, args["p"], lbg) <= _FEAS_TOL
         if ok and self.solver_name == "ipopt":
             self._lam = {"lam_x0": sol["lam_x"], "lam_g0": sol["lam_g"]}
-        states, controls = self._unpack(np.asarray(sol["x"]).ravel())
-        return NlpResult(states, controls, ok, str(stats.get("return_status", "")), elapsed,
-                         int(stats.get("iter_count", 0)))
+        states, controls = self._unpack(w)
+        return NlpResult(states, controls, ok, status, elapsed, int(stats.get("iter_count", 0)))
+
+    def violation(self, w: np.ndarray, p: np.ndarray, lbg: np.ndarray) -> float:
+        """Largest violation of any constraint (dynamics gaps in state units, inequalities, bounds)."""
+        g = np.asarray(self._constraints(w, p)).ravel()
+        worst = max(float(np.max(lbg - g, initial=0.0)), float(np.max(g - self.ubg0, initial=0.0)))
+        return max(worst, float(np.max(self.lbx - w, initial=0.0)), float(np.max(w - self.ubx, initial=0.0)))
 
     def _pack(self, states: np.ndarray, controls: np.ndarray) -> np.ndarray:
         prev = np.vstack([states[:1, :2], states[:-1, :2]])
@@ -323,7 +340,7 @@ def _make_solver(name: str, nlp: dict, equality: list, config: LocalPlannerConfi
     opts = _solver_options(name, equality, config)
     if not config.solver.jit:
         return ca.nlpsol(f"local_{name}", name, nlp, opts)
-    library = _compiled(nlp, key, config)
+    library = _compiled(name, nlp, opts, key, config)
     opts.pop("expand")
     return ca.nlpsol(f"local_{name}", name, str(library), opts)
 
@@ -336,19 +353,23 @@ def cache_dir(config: LocalPlannerConfig) -> Path:
     return Path(base) / "ommp_ros1"
 
 
-def _compiled(nlp: dict, key: str, config: LocalPlannerConfig) -> Path:
-    """Generate C for the NLP's functions and compile it once; later calls reuse the library."""
+def _compiled(name: str, nlp: dict, opts: dict, key: str, config: LocalPlannerConfig) -> Path:
+    """Generate C for the NLP's functions and compile it once; later calls reuse the library.
+
+    The code is generated from a solver of the same plugin, since each plugin
+    asks for its own set of derivative functions.
+    """
     folder = cache_dir(config)
     library = folder / f"local_nlp_{key}.so"
     if library.exists():
         return library
     folder.mkdir(parents=True, exist_ok=True)
-    gen = ca.nlpsol("gen", "ipopt", nlp, {"expand": True})
+    gen = ca.nlpsol("gen", name, nlp, opts)
     source = folder / f"local_nlp_{key}.c"
     gen.generate_dependencies(source.name, {"with_header": False})
     os.replace(source.name, source)
     tmp = library.with_suffix(f".{os.getpid()}.so")
-    cmd = ["gcc", "-O2", "-fPIC", "-shared", str(source), "-o", str(tmp), "-lm"]
+    cmd = ["gcc", _OPT_FLAG, "-fPIC", "-shared", str(source), "-o", str(tmp), "-lm"]
     try:
         subprocess.run(cmd, check=True, capture_output=True, timeout=600)
     except (OSError, subprocess.SubprocessError) as err:

@@ -54,6 +54,7 @@ class LocalPlanner:
                  robot_id: str = "robot") -> None:
         self.config, self.robot_id = config, robot_id
         self.static = StaticObstacles(gridmap, config) if gridmap is not None else None
+        self.sectors = config.static.sectors if gridmap is not None else 0
         self.trigger = ReplanTrigger(config.trigger)
         self.priority = PriorityMemory(robot_id, config.barrier.priority_hysteresis_m)
         self.previous: Optional[LocalPlan] = None
@@ -67,8 +68,20 @@ class LocalPlanner:
         bucket = min(b for b in self.config.barrier.slot_buckets if b >= slots)
         key = (bucket, name)
         if key not in self._solvers:
-            self._solvers[key] = LocalNlp(self.config, bucket, name)
+            self._solvers[key] = LocalNlp(self.config, bucket, name, self.sectors)
         return self._solvers[key]
+
+    def prepare(self) -> None:
+        """Build (and with jit, compile or load from the cache) every solver this planner may use.
+
+        Call it at start-up so the first solves are not slowed by construction;
+        with a warm cache this takes a few seconds, the first time ~1 min per
+        slot bucket (see ``python -m ommp_ros1.local_planner.precompile``).
+        """
+        names = [self.config.solver.name] + ([self.config.solver.fallback] if self.config.solver.fallback else [])
+        for bucket in self.config.barrier.slot_buckets:
+            for name in dict.fromkeys(names):
+                self.solver(bucket, name)
 
     def step(self, now: float, state: np.ndarray, reference: ReferencePath,
              neighbours: Sequence[TrajectoryObstacle] = (),
@@ -116,7 +129,7 @@ class LocalPlanner:
         cfg, n = self.config, self.config.horizon.matching_points
         times = now + cfg.horizon.step_s * np.arange(n + 1)
         warm_x, warm_u = self._warm(now, state, times)
-        data = empty_input(cfg, self.solver(len(chosen), cfg.solver.name).slots)
+        data = empty_input(cfg, self.solver(len(chosen), cfg.solver.name).slots, self.sectors)
         data.q0 = state
         s_now = reference.project(state[:2])[0][0]
         # The goal lies beyond what the horizon can reach, so a plan (which the
@@ -212,7 +225,7 @@ class LocalPlanner:
             worst = max(worst, float(np.max(gap)) - max(0.0, -float(data.b_prev[j])))
         planes = data.planes
         for k in range(1, len(p)):
-            for rows in (planes[k - 1], planes[k]):
+            for rows in (planes[k - 1], planes[k]) if planes.shape[1] else ():
                 worst = max(worst, float(np.max(rows[:, 2] - rows[:, :2] @ p[k])))
             worst = max(worst, float(data.goal_line[:2] @ p[k] - data.goal_line[2]))
         return worst

@@ -17,4 +17,5 @@ def _quiet_fallback_warnings():
 
 @pytest.fixture(scope="session")
 def config() -> LocalPlannerConfig:
+    """The defaults (no jit, so a fresh machine runs the tests without compiling C)."""
     return LocalPlannerConfig()

@@ -1,6 +1,7 @@
 """The shipped YAML equals the defaults; bad values are rejected with the culprit named."""
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import pytest
@@ -12,8 +13,10 @@ from ommp_ros1.local_planner.config import LocalPlannerConfig
 YAML = Path(__file__).resolve().parents[3] / "config" / "local_planner.yaml"
 
 
-def test_yaml_equals_defaults():
-    assert from_dict(LocalPlannerConfig, load_yaml(YAML), "local_planner") == LocalPlannerConfig()
+def test_yaml_equals_defaults_but_turns_jit_on():
+    shipped = from_dict(LocalPlannerConfig, load_yaml(YAML), "local_planner")
+    assert shipped.solver.jit and not LocalPlannerConfig().solver.jit
+    assert dataclasses.replace(shipped, solver=LocalPlannerConfig().solver) == LocalPlannerConfig()
 
 
 def test_paper_values():

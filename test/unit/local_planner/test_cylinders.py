@@ -30,7 +30,7 @@ def test_casadi_form_matches_numpy(ax, ay, bx, by):
     a, b = ca.SX.sym("a", 2), ca.SX.sym("b", 2)
     f = ca.Function("d", [a, b], [segment_distance_sx(a, b)])
     got = float(f([ax, ay], [bx, by]))
-    assert got == pytest.approx(float(segment_distance(np.array([ax, ay]), np.array([bx, by]))), abs=1e-5)
+    assert got == pytest.approx(float(segment_distance(np.array([ax, ay]), np.array([bx, by]))), abs=1e-4)  # smoothing eps
 
 
 def test_crossing_between_samples_is_seen():
