@@ -45,10 +45,12 @@ from .metrics import SafetyMonitor, polyline_length
 from .output import TrajectoryWriter
 from .plant import Plant
 from .robot import ReplanEvent, SimRobot
+from .yielding import Yielding
 
 LOG = logging.getLogger(__name__)
 _RANK_GAP_M = 1.0e6  # weight offset that makes the fixed order win every comparison [m]
-_KDTREE_FROM = 64  # fleets this large use the k-d tree neighbour query
+_KDTREE_FROM = 64
+_T_OPTI_CAP_S = 600.0  # a plan that makes no progress at all [s]  # fleets this large use the k-d tree neighbour query
 
 
 @dataclass
@@ -106,7 +108,7 @@ class Fleet:
         self._tick = 0
         self._history: Deque[Dict[str, TrajectoryObstacle]] = deque(maxlen=max(1, self.config.message_delay_periods))
         self._pending: Dict[str, str] = {}
-        self.policy = None  # an optional yielding rule (deadlock.Yielding), set by the caller
+        self.policy = Yielding(self) if self.config.yielding else None
 
     def _robot(self, index: int, spec) -> SimRobot:
         lim = self.local_config.limits
@@ -196,6 +198,8 @@ class Fleet:
             return "deadlock", self._deadlock_report(active)
         if self.now >= self.config.max_time_s - 1e-9:
             return f"max time {self.config.max_time_s:g} s reached", None
+        if self.policy is not None:
+            self.policy.step(self.now)
         self._plan_cycle()
         return "", None
 
@@ -259,6 +263,9 @@ class Fleet:
         if other.weight is None:
             return other
         higher = self._outranked_by(robot, other)
+        if not higher and self.policy is not None and \
+                self.policy.guards(float(np.hypot(*(other.xy[0] - robot.xy)))):
+            return replace(other, weight=None, path_xy=None)  # the guard of the yielding rule
         if self.config.priority == "id" or (self.policy is not None and self.policy.locked(robot.id, other.id)):
             mine = robot.weight()
             return replace(other, weight=mine + _RANK_GAP_M if higher else mine - _RANK_GAP_M)
@@ -314,12 +321,9 @@ class Fleet:
             self.events.append(ReplanEvent(self.now, robot.id, why, False, error=str(err)))
             robot.planner.trigger.reset(self.now)
             return
-        plan, ref = robot.last_plan, robot.reference
-        s_now = ref.project(robot.xy)[0][0]
-        s_end = ref.project(plan.states[-1, :2])[0][0] if plan is not None else s_now
-        horizon = plan.end_time - plan.times[0] if plan is not None else 0.0
-        choice = choose_path(robot.plant.odometer_m, self.now, new.length_m, horizon,
-                             ref.remaining(robot.xy), max(s_end - s_now, 0.0),
+        remain = robot.reference.remaining(robot.xy)
+        t_opti, pred = self._optimised_time(robot, remain)
+        choice = choose_path(robot.plant.odometer_m, self.now, new.length_m, t_opti, remain, pred,
                              v_ref_mps=self.local_config.limits.wheel_speed_mps)
         if choice.use_new:
             robot.follow(new)
@@ -327,3 +331,23 @@ class Fleet:
         self.events.append(ReplanEvent(self.now, robot.id, why, choice.use_new, choice.t_new_s,
                                        choice.t_old_s, new.length_m))
         robot.planner.trigger.reset(self.now)
+
+    def _optimised_time(self, robot: SimRobot, remain_m: float):
+        """(T_opti [s], S_pred [m]) of Algorithm 3 for a fixed-horizon local planner.
+
+        The paper's local trajectory runs to the local goal in a free time t, so
+        waiting makes it longer. Ours spans a fixed 1.5 s, so T_opti is the time
+        to reach the local goal (horizon reach + dis_f ahead, S_pred) at the
+        pace along the path the current plan makes; a robot that queues plans
+        little progress and its T_opti grows as the paper's does.
+        """
+        lcfg = self.local_config
+        plan, ref = robot.last_plan, robot.reference
+        if plan is None:
+            return 0.0, 0.0
+        reach = lcfg.limits.wheel_speed_mps * lcfg.horizon.step_s * lcfg.horizon.matching_points
+        pred = min(reach + lcfg.horizon.forward_search_m, remain_m)
+        s_now = ref.project(robot.xy)[0][0]
+        progress = max(ref.project(plan.states[-1, :2])[0][0] - s_now, 0.0)
+        pace = progress / max(plan.end_time - plan.times[0], 1e-6)
+        return min(pred / max(pace, 1e-3), _T_OPTI_CAP_S), pred

@@ -1,0 +1,84 @@
+"""Shared by ``bench sim`` and ``bench deadlock``: run one case, return its figures, print a table."""
+from __future__ import annotations
+
+import json
+import logging
+import resource
+import statistics
+from dataclasses import replace
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Sequence
+
+from ..scenario import Scenario
+from ..sim.config import SimConfig
+from ..sim.fleet import Fleet
+from ..sim.metrics import build_summary, figures
+
+
+def quiet() -> None:
+    """Keep the per-solve warnings of the planners out of a benchmark's printout."""
+    logging.getLogger("ommp_ros1").setLevel(logging.ERROR)
+
+
+def peak_rss_mb() -> float:
+    """Peak resident memory of this process so far [MB] (Linux reports kB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def run_case(scenario: Scenario, config: SimConfig, out_dir: Optional[Path] = None) -> Dict[str, Any]:
+    """Simulate once (no plots); returns summary figures plus the extra ones of ``metrics.figures``."""
+    if out_dir is not None:
+        from ..sim.run import simulate
+        result = simulate(scenario, config, out_dir, plots=False)
+    else:
+        result = Fleet(scenario, config).run()
+    summary = build_summary(result)
+    out = {k: summary[k] for k in ("makespan_s", "sum_of_arrival_s", "min_separation_m", "collisions",
+                                   "deadlock", "solve_ms", "fallbacks", "stop_reason")}
+    out.update(figures(result))
+    out["realtime_factor"] = round(result.end_time_s / result.wall_s, 4) if result.wall_s > 0 else None
+    out["peak_rss_mb"] = round(peak_rss_mb(), 1)
+    return out
+
+
+def with_config(config: SimConfig, **changes: Any) -> SimConfig:
+    """``config`` with some fields replaced (validated again)."""
+    out = replace(config, **changes)
+    out.validate()
+    return out
+
+
+def median(values: Sequence[Optional[float]]) -> Optional[float]:
+    """Median of the values that are not None (None if there are none)."""
+    known = [v for v in values if v is not None]
+    return round(statistics.median(known), 4) if known else None
+
+
+def ratio(a: Optional[float], b: Optional[float]) -> Optional[float]:
+    """a / b, or None when either is unknown or b is 0."""
+    if a is None or b is None or b == 0:
+        return None
+    return round(a / b, 4)
+
+
+def table(rows: List[Dict[str, Any]], columns: Sequence[str]) -> str:
+    """A fixed-width text table of ``rows`` (one dict each) over ``columns``."""
+    def cell(v: Any) -> str:
+        if v is None:
+            return "-"
+        if isinstance(v, float):
+            return f"{v:.3g}" if abs(v) < 1000 else f"{v:.0f}"
+        return str(v)
+    grid = [[str(c) for c in columns]] + [[cell(r.get(c)) for c in columns] for r in rows]
+    widths = [max(len(line[i]) for line in grid) for i in range(len(columns))]
+    return "\n".join("  ".join(v.rjust(w) for v, w in zip(line, widths)) for line in grid)
+
+
+def write_json(path: Optional[str], doc: Any) -> None:
+    """Write ``doc`` to ``path`` (folders created) when a path is given."""
+    if not path:
+        return
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    target.write_text(json.dumps(doc, indent=1) + "\n")
+    print(f"figures written to {target}")

@@ -1,0 +1,88 @@
+"""``bench deadlock``: the scenario families multi-robot planners deadlock on, over many seeds.
+
+Families (shipped scenarios): ``circle_swap`` (8 robots on a circle swap to
+antipodal points in open space), ``single_lane`` (a 1 m corridor with one
+passing bay, two robots from each end), ``junction`` (a four-way junction of
+1.2 m corridors, one robot per room crossing to the opposite room). Each runs
+``--seeds`` times with every start moved by up to 5 cm and 0.1 rad (``sim
+--seed S``), once with the paper's method and once with the yielding rule of
+``sim/deadlock.py`` (``--rules``). Per family and rule it prints the share of
+robots that arrived, the share of runs where all arrived, the share stopped as
+deadlocked (no progress for ``stall_time_s``), runs with a collision, and the
+median makespan of the complete runs.
+
+``--json FILE`` writes ``{"families": {FAMILY: {RULE: {"arrival_rate",
+"complete_rate", "deadlock_rate", "collision_runs", "median_makespan_s",
+"median_wall_s", "runs", "seeds": [one entry per seed]}}}}``.
+"""
+from __future__ import annotations
+
+import argparse
+from typing import Any, Dict, List
+
+from .. import scenario as scenarios
+from ..sim.config import SimConfig
+from ..sim.run import perturbed
+from ._simruns import median, quiet, run_case, table, with_config, write_json
+
+HELP = "deadlock families (circle swap, single lane, junction) over seeds: arrival and deadlock rates"
+
+FAMILIES = ("circle_swap", "single_lane", "junction")
+RULES = {"paper": {"yielding": False}, "yielding": {"yielding": True}}
+COLUMNS = ("family", "rule", "runs", "arrival_rate", "complete_rate", "deadlock_rate", "collision_runs",
+           "median_makespan_s", "median_wall_s")
+
+
+def register(parser: argparse.ArgumentParser) -> None:
+    """Options of ``bench deadlock``."""
+    parser.add_argument("--families", nargs="+", choices=FAMILIES, default=list(FAMILIES), metavar="NAME",
+                        help=f"families to run (default all: {', '.join(FAMILIES)})")
+    parser.add_argument("--seeds", type=int, default=10, help="perturbed runs per family and rule (default 10)")
+    parser.add_argument("--rules", nargs="+", choices=tuple(RULES), default=list(RULES),
+                        help="paper (OM-MP as published) and/or yielding (our rule)")
+    parser.add_argument("--max-time", type=float, default=60.0, help="simulated time limit per run [s]")
+    parser.add_argument("--json", metavar="FILE", help="write the figures as JSON")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run every family, rule and seed; print the rates."""
+    quiet()
+    if args.seeds < 1:
+        raise SystemExit("--seeds must be >= 1")
+    doc: Dict[str, Any] = {"families": {}}
+    rows = []
+    for family in args.families:
+        doc["families"][family] = {}
+        for rule in args.rules:
+            config = with_config(SimConfig(), max_time_s=args.max_time, **RULES[rule])
+            runs = [_one(family, seed, config) for seed in range(args.seeds)]
+            entry = _rates(runs)
+            doc["families"][family][rule] = entry
+            rows.append({"family": family, "rule": rule, **{k: v for k, v in entry.items() if k != "seeds"}})
+            print(table([rows[-1]], COLUMNS), flush=True)
+            write_json(args.json, doc)
+    print()
+    print(table(rows, COLUMNS))
+    return 0
+
+
+def _one(family: str, seed: int, config: SimConfig) -> Dict[str, Any]:
+    scenario = perturbed(scenarios.load_named(family), seed)
+    figures = run_case(scenario, config)
+    return {"seed": seed, "arrived": figures["arrived"], "robots": figures["robots"],
+            "makespan_s": figures["makespan_s"], "collisions": figures["collisions"],
+            "deadlock": figures["deadlock"], "stop_reason": figures["stop_reason"],
+            "wall_s": figures["wall_s"], "min_separation_m": figures["min_separation_m"]}
+
+
+def _rates(runs: List[Dict[str, Any]]) -> Dict[str, Any]:
+    n = len(runs)
+    robots = sum(r["robots"] for r in runs)
+    return {"runs": n,
+            "arrival_rate": round(sum(r["arrived"] for r in runs) / robots, 4),
+            "complete_rate": round(sum(r["arrived"] == r["robots"] for r in runs) / n, 4),
+            "deadlock_rate": round(sum(r["deadlock"] is not None for r in runs) / n, 4),
+            "collision_runs": sum(r["collisions"] > 0 for r in runs),
+            "median_makespan_s": median([r["makespan_s"] for r in runs]),
+            "median_wall_s": median([r["wall_s"] for r in runs]),
+            "seeds": runs}

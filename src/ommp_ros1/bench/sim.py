@@ -1,0 +1,95 @@
+"""``bench sim``: whole-fleet runs of the simulator, ``--priority remaining`` against ``id``.
+
+Cases (names for ``--cases``): ``warehouse-8``, ``warehouse-16``, ``warehouse-32``
+(the shipped warehouse, first N robots), ``random-16``, and ``movingai-25``,
+``movingai-50``, ``movingai-100`` (MovingAI ``warehouse-10-20-10-2-1``,
+scenario ``random-1``, 1 m cells, first N agents). Each case runs with the
+paper's priority (longer remaining path first) and with a fixed order by id, in
+the same process, and prints per run: robots arrived, makespan and sum of
+arrival times over their rest-to-rest lower bounds, collisions, smallest
+separation, deadlock, wall time, simulated time / wall time, solve time median
+and p95, fallbacks, and the peak memory of the process so far; then the ratio
+remaining / id of makespan and sum of arrivals. Targets (issue 6): warehouse-32
+all arrive, no collision, makespan <= 1.3 x bound, sum <= 1.3 x bounds, wall <=
+simulated, memory <= 2 GB; movingai-100 all arrive, no collision or deadlock.
+
+``--json FILE`` writes ``{"cases": {CASE: {"remaining": {...}, "id": {...},
+"ratio_remaining_over_id": {...}}}}``.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+from typing import Any, Dict
+
+from .. import scenario as scenarios
+from ..sim.config import SimConfig
+from ._simruns import quiet, ratio, run_case, table, with_config, write_json
+
+HELP = "fleet simulations (warehouse, random, MovingAI): --priority remaining vs id, same run"
+
+MOVINGAI_DIR = os.environ.get("OMMP_MOVINGAI", "/work/shared/benchmarks/movingai")
+CASES = ("warehouse-8", "warehouse-16", "warehouse-32", "random-16", "movingai-25", "movingai-50",
+         "movingai-100")
+COLUMNS = ("case", "priority", "arrived", "robots", "makespan_s", "makespan_over_bound", "sum_over_bounds",
+           "collisions", "min_separation_m", "stopped", "wall_s", "simulated_s", "realtime_factor",
+           "solve_median_ms", "solve_p95_ms", "fallbacks", "peak_rss_mb")
+
+
+def register(parser: argparse.ArgumentParser) -> None:
+    """Options of ``bench sim``."""
+    parser.add_argument("--cases", nargs="+", choices=CASES, default=list(CASES), metavar="CASE",
+                        help=f"cases to run (default all: {', '.join(CASES)})")
+    parser.add_argument("--max-time", type=float, default=180.0, help="simulated time limit per run [s]")
+    parser.add_argument("--movingai", default=MOVINGAI_DIR, help="folder with maps/ and scen/ of MovingAI")
+    parser.add_argument("--out", default=None, help="also write each run's trajectories and summary here")
+    parser.add_argument("--json", metavar="FILE", help="write the figures as JSON")
+
+
+def load_case(case: str, movingai_dir: str) -> scenarios.Scenario:
+    """The scenario of a case name."""
+    name, count = case.rsplit("-", 1)
+    if name == "movingai":
+        folder = Path(movingai_dir)
+        return scenarios.load_movingai(folder / "maps" / "warehouse-10-20-10-2-1.map",
+                                       folder / "scen" / "warehouse-10-20-10-2-1-random-1.scen",
+                                       cell=1.0, robots_count=int(count))
+    return scenarios.load_named(name, int(count))
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the cases and print the table."""
+    quiet()
+    base = with_config(SimConfig(), max_time_s=args.max_time)
+    doc: Dict[str, Any] = {"cases": {}}
+    rows = []
+    for case in args.cases:
+        scenario = load_case(case, args.movingai)
+        entry: Dict[str, Any] = {}
+        for priority in ("remaining", "id"):
+            out = Path(args.out) / f"{case}-{priority}" if args.out else None
+            figures = run_case(scenario, with_config(base, priority=priority), out)
+            entry[priority] = figures
+            rows.append(_row(case, priority, figures))
+            print(table([rows[-1]], COLUMNS), flush=True)
+        entry["ratio_remaining_over_id"] = {
+            key: ratio(entry["remaining"][key], entry["id"][key]) for key in ("makespan_s", "sum_of_arrival_s")}
+        doc["cases"][case] = entry
+        write_json(args.json, doc)  # after every case, so a long run keeps what it measured
+    print()
+    print(table(rows, COLUMNS))
+    for case, entry in doc["cases"].items():
+        r = entry["ratio_remaining_over_id"]
+        print(f"{case}: remaining / id  makespan {r['makespan_s']}  sum of arrivals {r['sum_of_arrival_s']}")
+    return 0
+
+
+def _row(case: str, priority: str, f: Dict[str, Any]) -> Dict[str, Any]:
+    return {"case": case, "priority": priority, "arrived": f["arrived"], "robots": f["robots"],
+            "makespan_s": f["makespan_s"], "makespan_over_bound": f["makespan_over_bound"],
+            "sum_over_bounds": f["sum_over_bounds"], "collisions": f["collisions"],
+            "min_separation_m": f["min_separation_m"], "stopped": f["stop_reason"].split(" ")[0],
+            "wall_s": f["wall_s"], "simulated_s": f["simulated_s"], "realtime_factor": f["realtime_factor"],
+            "solve_median_ms": f["solve_ms"]["median"], "solve_p95_ms": f["solve_ms"]["p95"],
+            "fallbacks": f["fallbacks"], "peak_rss_mb": f["peak_rss_mb"]}
