@@ -4,7 +4,8 @@ Rows: 1, 4, 8, ..., 32 robots of the ``warehouse`` scenario (500 x 300 px at
 0.05 m), then 64 robots of ``warehouse_64`` and 128 agents of MovingAI
 ``warehouse-10-20-10-2-1`` (``random-1`` scenario, 1 m cells at 0.1 m px). Each
 row gives the median over ``--runs`` runs of the AGS time and the fitting time
-(summed over robots) and of the total wall time of ``GlobalPlanner.plan_fleet``;
+(summed over robots), of the total wall time of ``GlobalPlanner.plan_fleet`` and
+of the process CPU time it took (less disturbed by other load on a shared machine);
 the planner (configuration space) is built once per map, as the node does, and
 its build time is printed apart. After the timed runs each row also gives every
 AGS order's minimum clearance and the fitted curves' (exact, by
@@ -67,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
     figures["load_average_before"] = load
     print(f"bench global: median of {args.runs} runs; AGS and fit summed over robots, total = wall time "
           f"(load average {load[0]:.2f} on {os.cpu_count()} CPUs before the runs)")
-    print(f"{'map':24s} {'robots':>6s} {'AGS s':>8s} {'fit s':>8s} {'total s':>8s} {'paper total':>11s}"
+    print(f"{'map':24s} {'robots':>6s} {'AGS s':>8s} {'fit s':>8s} {'total s':>8s} {'CPU s':>8s} {'paper total':>11s}"
           f"  {'min clearance per order / curve [m]'}")
     planner = _planner(warehouse, args, figures, "warehouse")
     for n in counts:
@@ -117,12 +118,13 @@ def _planner(scenario, args: argparse.Namespace, figures: dict, label: str):
 
 def _row(planner, scenario, runs: int, label: str) -> dict:
     from ..global_planner import GlobalPath
-    ags, fit, total = [], [], []
+    ags, fit, total, cpu = [], [], [], []
     results: dict = {}
     for _ in range(runs):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         results = planner.plan_fleet(scenario.robots)
         total.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
         paths = [r for r in results.values() if isinstance(r, GlobalPath)]
         ags.append(sum(p.ags_s for p in paths))
         fit.append(sum(p.fit_s for p in paths))
@@ -132,10 +134,12 @@ def _row(planner, scenario, runs: int, label: str) -> dict:
     row = {"map": label, "robots": len(scenario.robots), "planned": len(paths),
            "ags_s": statistics.median(ags), "fit_s": statistics.median(fit),
            "total_s": statistics.median(total), "total_runs_s": total,
+           "cpu_s": statistics.median(cpu),
            "min_clearance_per_order_m": clear[:-1], "min_clearance_curve_m": clear[-1],
            "failed": failed}
     paper = PAPER_TABLE3.get(row["robots"]) if label == "warehouse" else None
     print(f"{label:24s} {row['robots']:6d} {row['ags_s']:8.4f} {row['fit_s']:8.4f} {row['total_s']:8.4f} "
+          f"{row['cpu_s']:8.4f} "
           f"{(f'{paper[2]:.4f}' if paper else '-'):>11s}  "
           + " ".join(f"{c:.3f}" for c in clear[:-1]) + f" / {clear[-1]:.3f}")
     for rid, err in failed.items():
@@ -168,13 +172,13 @@ def _movingai(args: argparse.Namespace):
 
 
 def _ratios(rows: List[dict], figures: dict) -> None:
-    by_count = {r["robots"]: r["total_s"] for r in rows}
+    by_count = {r["robots"]: (r["total_s"], r["cpu_s"]) for r in rows}
     if 32 in by_count:
         for n in (64, 128):
             if n in by_count:
-                ratio = by_count[n] / by_count[32]
-                figures[f"ratio_{n}_to_32"] = ratio
-                print(f"total({n}) / total(32) = {ratio:.2f} (target for 128: <= 4.5)")
+                wall, cpu = by_count[n][0] / by_count[32][0], by_count[n][1] / by_count[32][1]
+                figures[f"ratio_{n}_to_32"] = {"wall": wall, "cpu": cpu}
+                print(f"total({n}) / total(32) = {wall:.2f} wall, {cpu:.2f} CPU (target for 128: <= 4.5)")
 
 
 def _tables() -> dict:

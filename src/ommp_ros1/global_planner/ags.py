@@ -107,7 +107,11 @@ class GridSearch:
                     graph.add_edge((dr, dc), DIAGONAL, cost=crop, condition=ok)
                 elif dr or dc:
                     graph.add_edge((dr, dc), STRAIGHT, cost=crop)
-        graph.set_heuristic(cardinal=self.heuristic[0], diagonal=self.heuristic[1])
+        # An inflated heuristic pays only on unit costs: over raised costs tcod
+        # re-opens nodes so often that it is slower than plain A*.
+        unit = cost is self.base_cost or int(crop.max(initial=0)) <= 1
+        straight, diagonal = self.heuristic if unit else (STRAIGHT, DIAGONAL)
+        graph.set_heuristic(cardinal=straight, diagonal=diagonal)
         finder = tcod.path.Pathfinder(graph)
         finder.add_root((start[0] - r0, start[1] - c0))
         local_goal = (goal[0] - r0, goal[1] - c0)

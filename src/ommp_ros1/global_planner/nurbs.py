@@ -188,18 +188,32 @@ def _span_samples(spline: BSpline, ctrl: np.ndarray, greville: np.ndarray,
 
 
 def _refine(keys: List[int], bad_spans: Sequence[int], degree: int) -> List[int]:
-    """Add the path midpoint of each colliding span; where the span joins adjacent path
-    points, repeat its fit points instead (up to ``degree`` copies: a point repeated
-    that often is interpolated, so the curve falls back onto the free polyline).
+    """New fit points for the colliding spans.
+
+    A span with path points between its fit points gets the middle one. A span
+    joining adjacent path points cannot be halved: its fit points are repeated
+    instead (up to ``degree`` copies, so the curve interpolates them and falls
+    back onto the free polyline), and the nearest span on each side within
+    ``degree`` spans that can be halved is halved, since those fit points shape
+    this span too.
     """
     new: List[int] = []
+
+    def halve(j: int) -> bool:
+        if 0 <= j < len(keys) - 1 and keys[j + 1] - keys[j] >= 2:
+            new.append((keys[j] + keys[j + 1]) // 2)
+            return True
+        return False
+
     for i in bad_spans:
-        a, b = keys[i], keys[i + 1]
-        if b - a >= 2:
-            new.append((a + b) // 2)
+        if halve(i):
             continue
-        new.extend(p for p in (a, b) if keys.count(p) + new.count(p) < degree)
-    return sorted(keys + new)
+        for p in (keys[i], keys[i + 1]):
+            if keys.count(p) + new.count(p) < degree:
+                new.append(p)
+        for side in (-1, 1):
+            any(halve(i + side * d) for d in range(1, degree + 1))
+    return sorted(keys + sorted(set(new) - set(keys)) + [p for p in new if p in keys])
 
 
 def _resample(spline: BSpline, u_check: np.ndarray, spacing: float,
