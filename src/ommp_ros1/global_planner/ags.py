@@ -21,7 +21,9 @@ Cells are ``(row, col)`` pairs of the grid (row 0 = lowest y).
 from __future__ import annotations
 
 import math
-from typing import List, Optional, Sequence, Tuple
+import threading
+from collections import OrderedDict
+from typing import Dict, List, Optional, Sequence, Tuple
 
 import cv2
 import numpy as np
@@ -64,6 +66,8 @@ class GridSearch:
             (dr, dc): np.roll(self.free, -dr, 0) & np.roll(self.free, -dc, 1)
             for dr in (-1, 1) for dc in (-1, 1)
         }
+        self._lock = threading.Lock()
+        self._crops: "OrderedDict[Window, Dict[Tuple[int, int], np.ndarray]]" = OrderedDict()
         # No corner cutting makes 8-connected reachability equal 4-connectivity.
         _, labels = cv2.connectedComponents(self.free.astype(np.uint8), connectivity=4)
         self.labels = labels
@@ -84,13 +88,29 @@ class GridSearch:
         hi = np.minimum(cells.max(axis=0) + margin_cells + 1, self.shape)
         return int(lo[0]), int(hi[0]), int(lo[1]), int(hi[1])
 
+    def _conditions(self, window: Window) -> Dict[Tuple[int, int], np.ndarray]:
+        """The diagonal-step conditions cropped to ``window`` (the orders of one robot share it)."""
+        with self._lock:
+            found = self._crops.get(window)
+            if found is not None:
+                self._crops.move_to_end(window)
+                return found
+        r0, r1, c0, c1 = window
+        found = {k: np.ascontiguousarray(v[r0:r1, c0:c1]) for k, v in self._diagonal_ok.items()}
+        with self._lock:
+            self._crops[window] = found
+            while len(self._crops) > 8:
+                self._crops.popitem(last=False)
+        return found
+
     def search(self, start: Cell, goal: Cell, cost: Optional[np.ndarray] = None,
                window: Optional[Window] = None) -> Optional[np.ndarray]:
         """Cheapest 8-connected path from ``start`` to ``goal``.
 
         Args:
             start, goal: free cells inside ``window``.
-            cost: int32 (height, width) node costs (0 = blocked); default ``base_cost``.
+            cost: int32 node costs (0 = blocked), of the grid's shape or already cropped
+                to ``window``; default ``base_cost``.
             window: restrict the search to this box; default the whole grid.
 
         Returns:
@@ -98,13 +118,14 @@ class GridSearch:
         """
         cost = self.base_cost if cost is None else cost
         r0, r1, c0, c1 = window if window is not None else (0, self.shape[0], 0, self.shape[1])
-        crop = np.ascontiguousarray(cost[r0:r1, c0:c1])
+        # a cost array of the window's own shape is already cropped
+        crop = np.ascontiguousarray(cost if cost.shape == (r1 - r0, c1 - c0) else cost[r0:r1, c0:c1])
+        conditions = self._conditions((r0, r1, c0, c1))
         graph = tcod.path.CustomGraph(crop.shape)
         for dr in (-1, 0, 1):
             for dc in (-1, 0, 1):
                 if dr and dc:
-                    ok = np.ascontiguousarray(self._diagonal_ok[dr, dc][r0:r1, c0:c1])
-                    graph.add_edge((dr, dc), DIAGONAL, cost=crop, condition=ok)
+                    graph.add_edge((dr, dc), DIAGONAL, cost=crop, condition=conditions[dr, dc])
                 elif dr or dc:
                     graph.add_edge((dr, dc), STRAIGHT, cost=crop)
         # An inflated heuristic pays only on unit costs: over raised costs tcod
@@ -179,13 +200,12 @@ def penalty_mask(shape: Tuple[int, int], points: np.ndarray, kernel: np.ndarray,
 
 
 def _penalised(base: np.ndarray, mask: np.ndarray, window: Window, value: int) -> np.ndarray:
-    """Copy of ``base`` with the free cells of ``mask`` (in ``window``) set to ``value`` (0 = closed)."""
+    """``base`` cropped to ``window``, with the free cells of ``mask`` set to ``value`` (0 = closed)."""
     r0, r1, c0, c1 = window
-    out = base.copy()
-    sub = out[r0:r1, c0:c1]
+    sub = base[r0:r1, c0:c1].copy()
     hit = mask & (sub > 0)
     sub[hit] = 0 if value == 0 else np.maximum(sub[hit], value)
-    return out
+    return sub
 
 
 def _higher_order(grid: GridSearch, start: Cell, goal: Cell, base: np.ndarray, mask: np.ndarray,
@@ -198,7 +218,7 @@ def _higher_order(grid: GridSearch, start: Cell, goal: Cell, base: np.ndarray, m
     """
     r0, r1, c0, c1 = window
     closed = _penalised(base, mask, window, 0)
-    _, labels = cv2.connectedComponents((closed[r0:r1, c0:c1] > 0).astype(np.uint8), connectivity=4)
+    _, labels = cv2.connectedComponents((closed > 0).astype(np.uint8), connectivity=4)
     if labels[start[0] - r0, start[1] - c0] == labels[goal[0] - r0, goal[1] - c0]:
         path = grid.search(start, goal, closed, window)
         if path is not None and octile_length(path) <= longest:

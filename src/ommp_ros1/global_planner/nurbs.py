@@ -168,8 +168,9 @@ def _span_samples(spline: BSpline, ctrl: np.ndarray, greville: np.ndarray,
     """Sample every span [g_i, g_i+1] with gaps of at most ``max_gap`` [m].
 
     A span starts with one sample per ``step`` [m] of its control-polygon edge; a
-    span with a wider gap (uneven parameter speed) doubles its count until none is
-    left. Returns parameters, points and span index of every sample.
+    span with a wider gap (uneven parameter speed) is resampled from its measured
+    length until none is left. Returns parameters, points and span index of every
+    sample.
     """
     chord = np.linalg.norm(np.diff(ctrl, axis=0), axis=1)
     counts = np.maximum(np.ceil(chord / step).astype(int), 1)
@@ -183,7 +184,10 @@ def _span_samples(spline: BSpline, ctrl: np.ndarray, greville: np.ndarray,
         too_wide = np.bincount(span, weights=gaps > max_gap, minlength=len(counts)) > 0
         if not too_wide.any():
             break
-        counts = np.where(too_wide, counts * 2, counts)
+        # resize each wide span from its measured length (at least doubling it)
+        length = np.bincount(span, weights=gaps, minlength=len(counts))
+        wanted = np.ceil(1.5 * length / step).astype(int)
+        counts = np.where(too_wide, np.maximum(wanted, counts * 2), counts)
     return u, xy, np.append(span, len(counts) - 1)
 
 
