@@ -2,7 +2,9 @@
 
 Rows: 1, 4, 8, ..., 32 robots of the ``warehouse`` scenario (500 x 300 px at
 0.05 m), then 64 robots of ``warehouse_64`` and 128 agents of MovingAI
-``warehouse-10-20-10-2-1`` (``random-1`` scenario, 1 m cells at 0.1 m px). Each
+``warehouse-10-20-10-2-1`` (``random-1`` scenario, 1 m cells at 0.1 m px); the
+first 32 of those agents are timed too, so growth with the robot count is also
+measured on one map (the 128/32 ratio across maps mixes in longer paths). Each
 row gives the median over ``--runs`` runs of the AGS time and the fitting time
 (summed over robots), of the total wall time of ``GlobalPlanner.plan_fleet`` and
 of the process CPU time it took (less disturbed by other load on a shared machine);
@@ -80,8 +82,13 @@ def run(args: argparse.Namespace) -> int:
         if movingai is None:
             print(f"  (MovingAI {MOVINGAI_MAP} not found: pass --movingai DIR; 128-robot row skipped)")
         else:
-            rows.append(_row(_planner(movingai, args, figures, MOVINGAI_MAP), movingai, args.runs,
-                             MOVINGAI_MAP))
+            planner = _planner(movingai, args, figures, MOVINGAI_MAP)
+            same_map = _row(planner, movingai.first(32), args.runs, MOVINGAI_MAP)
+            rows.append(_row(planner, movingai, args.runs, MOVINGAI_MAP))
+            figures["movingai_32"] = same_map
+            ratio = rows[-1]["cpu_s"] / same_map["cpu_s"]
+            figures["ratio_128_to_32_same_map_cpu"] = ratio
+            print(f"same map, 128 vs its first 32 agents: {ratio:.2f} x the CPU time (linear: 4)")
     _ratios(rows, figures)
     figures["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     print(f"peak RSS of this process: {figures['peak_rss_mb']:.0f} MB (target <= 500 MB)")
