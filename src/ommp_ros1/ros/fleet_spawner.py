@@ -15,11 +15,20 @@ Parameters:
     ~robot_launch (str): the per-robot launch file (default: the package's robot.launch).
     ~robot_args (dict): extra ``<arg>`` values for every robot (sim, model, can_port, ...).
     ~startup_timeout_s (float, 60): how long a robot may take to publish ``state``.
+    ~global_planner (bool, true): also start the fleet's ``global_planner``, given a
+        robots file of exactly the spawned robots (it has no count parameter of its
+        own); ~planner_config (str): its YAML (default config/global_planner.yaml).
+    ~spawn_robots (bool, true): false on a lab host whose robots run robot.launch
+        themselves (then only the global planner, the recording and the watch run here).
+    ~can_port (int, 0): when not 0, also start the loopback CAN bus (can_bus) on this port.
+    ~record (str, ""): a bag file to record the fleet's topics to (RECORDED_TOPICS).
 Publishes:
     /diagnostics (diagnostic_msgs/DiagnosticArray): one status per robot, 1 Hz.
 """
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import sys
 import threading
@@ -36,7 +45,8 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
 from ..errors import ScenarioError
 from ..geometry import Pose2D
-from ..scenario import RobotSpec, load_named, load_robots, load_scenario
+from ..scenario import (RobotSpec, load_named, load_robots, load_scenario, robots_to_yaml,
+                        shipped_paths)
 from . import logbridge
 
 
@@ -70,6 +80,11 @@ def fleet_robots() -> Tuple[List[RobotSpec], float]:
     return list(scenario.robots), scenario.robot_radius
 
 
+RECORDED_TOPICS = ("state", "true_pose", "weighted_path", "global_path", "local_trajectory",
+                   "planner_status", "replan_request", "neighbours", "goal", "odom")
+FLEET_TOPICS = ("map", "moving_obstacles", "/diagnostics", "/tf", "/tf_static")
+
+
 def _first(robots: List[RobotSpec], count, where: str) -> List[RobotSpec]:
     if count and not 1 <= count <= len(robots):
         raise ScenarioError(f"{where}: asked for {count} robots, the file has {len(robots)}")
@@ -97,6 +112,44 @@ def robot_launch_xml(robot: RobotSpec, namespace: str, launch_file: str,
             "  </include>\n  </group>\n</launch>\n")
 
 
+def node_xml(namespace: str, pkg: str, kind: str, name: str, params: Mapping[str, Any],
+             args: str = "", rosparam_files: Mapping[str, str] = ()) -> str:
+    """Launch XML of one node inside ``namespace``, with ``<param>``s and ``<rosparam load>``s."""
+    inner = [f"    <rosparam command=\"load\" file={quoteattr(f)} ns={quoteattr(ns)}/>"
+             for ns, f in dict(rosparam_files).items()]
+    inner += [f"    <param name={quoteattr(k)} value={quoteattr(str(v))}/>" for k, v in params.items()]
+    return (f"<launch>\n  <group ns={quoteattr(namespace)}>\n"
+            f"  <node pkg={quoteattr(pkg)} type={quoteattr(kind)} name={quoteattr(name)} "
+            f"args={quoteattr(args)} output=\"log\">\n" + "\n".join(inner) +
+            "\n  </node>\n  </group>\n</launch>\n")
+
+
+def record_args(bag: str, ids: Sequence[str], namespace: str) -> str:
+    """rosbag record's arguments for the fleet's topics, as absolute names (rosbag stores the
+    names it is given, and a report needs the fleet's namespace in them)."""
+    topics = [f"{namespace}{rid}/{topic}" for rid in ids for topic in RECORDED_TOPICS]
+    topics += [t if t.startswith("/") else namespace + t for t in FLEET_TOPICS]
+    return f"-O {bag} " + " ".join(topics)
+
+
+def subset_file(robots: Sequence[RobotSpec], radius: float, namespace: str) -> str:
+    """Write a robots file of exactly ``robots`` under ROS_HOME (for the global planner)."""
+    import rospkg
+    import yaml
+    folder = Path(rospkg.get_ros_home()) / "ommp_ros1"
+    folder.mkdir(parents=True, exist_ok=True)
+    tag = namespace.strip("/").replace("/", "_") or "root"
+    path = folder / f"fleet_{tag}_robots.yaml"
+    path.write_text(yaml.safe_dump(robots_to_yaml(robots, radius), sort_keys=False), encoding="utf-8")
+    return str(path)
+
+
+def can_channel(namespace: str, rid: str) -> str:
+    """The robot's loopback-bus channel: its id, qualified by the fleet's namespace."""
+    tag = namespace.strip("/").replace("/", "_")
+    return f"{tag}_{rid}" if tag else rid
+
+
 def robot_of(process_name: str, ids: Sequence[str], namespace: str) -> str:
     """The robot id a roslaunch process name (``fleet_a/r3/local_planner-2``) belongs to, or ''."""
     prefix = namespace.strip("/")
@@ -120,13 +173,13 @@ class FleetWatch(roslaunch.pmon.ProcessListener):
         """roslaunch's callback: log which robot lost which node."""
         rid = robot_of(process_name, self.ids, self.namespace)
         node = process_name.rsplit("/", 1)[-1].rsplit("-", 1)[0]
-        why = f"{node} exited with code {exit_code}"
+        why = exit_code if isinstance(exit_code, str) else f"{node} exited with code {exit_code}"
         if rid:
             with self.lock:
                 self.dead[rid].append(why)
             rospy.logerr("fleet_spawner: robot %s: %s; the robot is stopped, the others go on", rid, why)
         else:
-            rospy.logwarn("fleet_spawner: %s exited with code %s", process_name, exit_code)
+            rospy.logerr("fleet_spawner: %s: %s", process_name.rsplit("-", 1)[0], why)
 
     def saw_state(self, rid: str) -> None:
         """Mark a robot as up (its state topic published)."""
@@ -170,36 +223,82 @@ def _watch_states(watch: FleetWatch, ids: Sequence[str]) -> list:
                              queue_size=1) for rid in ids]
 
 
+def _check_started(parent, watch: "FleetWatch") -> None:
+    """Report the robots' nodes that roslaunch could not start (no executable, bad args)."""
+    active = {name.rsplit("-", 1)[0] for name in parent.pm.get_active_names()}
+    for node in parent.config.nodes:
+        full = (node.namespace + node.name).strip("/")
+        if full not in active:
+            node_name = full.rsplit("/", 1)[-1]
+            watch.process_died(full + "-0", f"{node_name} was not started: roslaunch cannot find or run "
+                                            f"{node.package}/{node.type} (see the launch log)")
+
+
+def _map_file() -> str:
+    """The fleet's map file (from ~map or the shipped ~scenario), or '' (then the map topic)."""
+    path = rospy.get_param("~map", "") or ""
+    name = rospy.get_param("~scenario", "") or ""
+    return path or (str(shipped_paths(name)[0]) if name else "")
+
+
+def _fleet_nodes(robots, radius: float, namespace: str, ids) -> List[str]:
+    """The global planner and rosbag record, as launch XML, when asked for."""
+    out = []
+    port = int(rospy.get_param("~can_port", 0))
+    if port:  # started first, so the spawner stops it last: drivers shut down on a live bus
+        out.append(node_xml(namespace, "ommp_ros1", "can_bus", "can_bus", {"port": port}))
+    if rospy.get_param("~global_planner", True):
+        config = rospy.get_param("~planner_config", "") or str(Path(_default_launch()).parents[1]
+                                                               / "config" / "global_planner.yaml")
+        params = {"map": _map_file(), "robots": subset_file(robots, radius, namespace)}
+        out.append(node_xml(namespace, "ommp_ros1", "global_planner", "global_planner", params,
+                            rosparam_files={"planner": config}))
+    bag = rospy.get_param("~record", "") or ""
+    if bag:
+        out.append(node_xml(namespace, "rosbag", "record", "record", {}, record_args(bag, ids, namespace)))
+        rospy.loginfo("fleet_spawner: recording the fleet's topics to %s", bag)
+    return out
+
+
 def main() -> None:
     """Run the node."""
     rospy.init_node("fleet_spawner")
     logbridge.attach()
     try:
-        robots, _radius = fleet_robots()
+        robots, radius = fleet_robots()
     except ScenarioError as err:
         rospy.logfatal("fleet_spawner: %s", err)
         sys.exit(1)
     launch_file = rospy.get_param("~robot_launch", "") or _default_launch()
-    extra = rospy.get_param("~robot_args", {}) or {}
+    extra = dict(rospy.get_param("~robot_args", {}) or {})
     timeout_s = float(rospy.get_param("~startup_timeout_s", 60.0))
     namespace = rospy.get_namespace()
     ids = [r.id for r in robots]
     watch = FleetWatch(ids, namespace)
-    xml = [robot_launch_xml(r, namespace, launch_file, extra) for r in robots]
+    xml = [robot_launch_xml(r, namespace, launch_file,
+                            {"sim_channel": can_channel(namespace, r.id), **extra}) for r in robots]
+    if not rospy.get_param("~spawn_robots", True):
+        xml = []  # a lab host: each robot runs robot.launch on its own computer
+    xml = _fleet_nodes(robots, radius, namespace, ids) + xml
     uuid = roslaunch.rlutil.get_or_generate_uuid(None, False)
     roslaunch.configure_logging(uuid)
+    # Short stop timeouts, so the fleet launch's own SIGINT timeout (15 s) is never reached.
     parent = roslaunch.parent.ROSLaunchParent(uuid, [], roslaunch_strs=xml, process_listeners=[watch],
-                                              show_summary=False)
+                                              show_summary=False, sigint_timeout=5.0, sigterm_timeout=2.0)
     subs = _watch_states(watch, ids)
     diag = rospy.Publisher("/diagnostics", DiagnosticArray, queue_size=5)
-    parent.start()
+    loading = io.StringIO()
+    with contextlib.redirect_stdout(loading):  # the loader prints every parameter it adds
+        parent.start(auto_terminate=False)
+    _check_started(parent, watch)
     rospy.loginfo("fleet_spawner: started %d robots (%s) in %s from %s", len(ids), ", ".join(ids),
                   namespace, launch_file)
-    rospy.on_shutdown(parent.shutdown)
     start = rospy.get_time()
     reported = set()
     rate = rospy.Rate(1.0)
-    while not rospy.is_shutdown():
+    # roslaunch's process monitor takes over SIGINT/SIGTERM: when it has stopped the robots,
+    # its thread ends, and so does this loop.
+    while not rospy.is_shutdown() and parent.pm.is_alive():
         waited = rospy.get_time() - start
         diag.publish(watch.diagnostics(rospy.Time.now(), waited, timeout_s))
         for rid in ids:
@@ -213,4 +312,6 @@ def main() -> None:
             rate.sleep()
         except rospy.ROSInterruptException:
             break
+    parent.shutdown()
+    rospy.signal_shutdown("fleet stopped")
     del subs
