@@ -14,8 +14,9 @@ after a warm-up:
 * CPU: CPU time of the driver's own two threads over wall time, in % of one
   core (target <= 5 %); the whole process (command source included) is printed too.
 
-The fake-base process also counts the 0x111 that arrived (rx rate), so frames
-lost on the bus would show. ``--json FILE`` writes ``rate_hz``,
+The fake-base process also counts the 0x111 that arrived: ``rx Hz`` within the
+window, and ``rx+1s`` including what it read up to 1 s after the window (a
+starved fake-base process lags; frames lost on the bus lower both). ``--json FILE`` writes ``rate_hz``,
 ``jitter_p99_ms``, ``latency_p99_ms`` and ``cpu_per_driver`` (% of one core),
 each a list with one value per driver.
 """
@@ -44,6 +45,8 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--duration", type=float, default=10.0, help="measured seconds (default 10)")
     parser.add_argument("--cmd-rate", type=float, default=200.0, help="wheel commands per second (default 200)")
     parser.add_argument("--no-phase-lock", action="store_true", help="plain 200 Hz grid, for comparison")
+    parser.add_argument("--rt-priority", type=int, default=0,
+                        help="SCHED_FIFO priority of each driver's 0x111 thread (0 = normal scheduler)")
     parser.add_argument("--json", metavar="FILE", help="write the per-driver figures as JSON")
 
 
@@ -52,27 +55,34 @@ def run(args: argparse.Namespace) -> int:
     ctx = multiprocessing.get_context("spawn")
     channels = [f"robot_{i}" for i in range(args.robots)]
     results = ctx.Queue()
-    t_start = time.time() + _WARMUP_S + 1.0  # common window for every process
-    t_end = t_start + args.duration
+    window = ctx.Array("d", 2)  # [t_start, t_end] in time.time(), set once everyone is ready
+    go = ctx.Event()
     broker_proc = ctx.Process(target=_broker_worker, args=(channels, results), daemon=True)
     broker_proc.start()
-    port = results.get(timeout=20)
-    procs = [ctx.Process(target=_bases_worker, args=(port, broker_proc.pid, channels, t_start, t_end, results))]
+    port = results.get(timeout=60)
+    procs = [ctx.Process(target=_bases_worker, args=(port, broker_proc.pid, channels, window, go, results))]
     procs += [ctx.Process(target=_driver_worker,
-                          args=(port, ch, args.cmd_rate, not args.no_phase_lock, t_start, t_end, results))
+                          args=(port, ch, args.cmd_rate, not args.no_phase_lock, args.rt_priority, window, go,
+                                results))
               for ch in channels]
     for proc in procs:
         proc.start()
     figures: Dict[str, dict] = {}
     try:
+        for _ in procs:  # every process is set up (bus open, driver enabled) before the window
+            results.get(timeout=120)
+        window[0] = time.time() + _WARMUP_S
+        window[1] = window[0] + args.duration
+        go.set()
         for _ in procs:
-            item = results.get(timeout=max(1.0, t_end - time.time()) + 60)
+            item = results.get(timeout=args.duration + _WARMUP_S + 60)
             figures[item.pop("who")] = item
     except queue.Empty:
         missing = sorted(set(channels + ["bases"]) - set(figures))
         print(f"bench can: no figures from {', '.join(missing)} (crashed or hung; see stderr)")
         return 1
     finally:
+        go.set()
         for proc in procs:
             proc.join(10)
             if proc.is_alive():
@@ -87,15 +97,19 @@ def _report(args: argparse.Namespace, channels: List[str], figures: Dict[str, di
     bases = figures.pop("bases")
     rows = [figures[ch] for ch in channels]
     print(f"bench can: {args.robots} drivers x {args.duration:g} s, commands at {args.cmd_rate:g} Hz, "
-          f"phase lock {'off' if args.no_phase_lock else 'on'}, one process per driver")
-    print(f"{'channel':10} {'rate Hz':>8} {'rx Hz':>8} {'jit p50':>8} {'jit p99':>8} {'lat p50':>8} "
+          f"phase lock {'off' if args.no_phase_lock else 'on'}, "
+          f"tx priority {'SCHED_FIFO %d' % args.rt_priority if args.rt_priority else 'normal'}, "
+          f"one process per driver")
+    print(f"{'channel':10} {'rate Hz':>8} {'rx Hz':>8} {'rx+1s':>8} {'jit p50':>8} {'jit p99':>8} {'lat p50':>8} "
           f"{'lat p99':>8} {'cpu %':>6} {'proc %':>7}")
     for ch, row in zip(channels, rows):
-        print(f"{ch:10} {row['rate_hz']:8.2f} {bases['rx_hz'][ch]:8.2f} {row['jitter_p50_ms']:8.3f} "
+        print(f"{ch:10} {row['rate_hz']:8.2f} {bases['rx_hz'][ch]:8.2f} {bases['rx_late_hz'][ch]:8.2f} "
+              f"{row['jitter_p50_ms']:8.3f} "
               f"{row['jitter_p99_ms']:8.3f} {row['latency_p50_ms']:8.3f} {row['latency_p99_ms']:8.3f} "
               f"{row['cpu_pct']:6.2f} {row['process_cpu_pct']:7.2f}")
     med = {key: statistics.median(r[key] for r in rows) for key in rows[0]}
     print(f"{'median':10} {med['rate_hz']:8.2f} {statistics.median(bases['rx_hz'].values()):8.2f} "
+          f"{statistics.median(bases['rx_late_hz'].values()):8.2f} "
           f"{med['jitter_p50_ms']:8.3f} {med['jitter_p99_ms']:8.3f} {med['latency_p50_ms']:8.3f} "
           f"{med['latency_p99_ms']:8.3f} {med['cpu_pct']:6.2f} {med['process_cpu_pct']:7.2f}")
     checks = [("rate within 200 Hz +- 1 %", all(abs(r["rate_hz"] - 200.0) <= 2.0 for r in rows)),
@@ -133,8 +147,7 @@ def _proc_cpu_s() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def _bases_worker(port: int, broker_pid: int, channels: List[str], t_start: float, t_end: float,
-                  results) -> None:
+def _bases_worker(port: int, broker_pid: int, channels: List[str], window, go, results) -> None:
     from ..can.bus import open_bus
     from ..can.config import FakeBaseConfig
     from ..can.fake_base import FakeBase
@@ -143,13 +156,15 @@ def _bases_worker(port: int, broker_pid: int, channels: List[str], t_start: floa
              for ch in channels]
     bases = [FakeBase(bus, FakeBaseConfig()).start() for bus in buses]
     try:
+        results.put({"ready": "bases"})
+        go.wait()
+        t_start, t_end = window[0], window[1]
         _sleep_until(t_start)
-        before, cpu0 = [b.state().commands_received for b in bases], _proc_cpu_s()
-        broker0 = _cpu_of(broker_pid)
+        before, cpu0, broker0 = [b.state().commands_received for b in bases], _proc_cpu_s(), _cpu_of(broker_pid)
         _sleep_until(t_end)
-        after, cpu1 = [b.state().commands_received for b in bases], _proc_cpu_s()
-        broker1 = _cpu_of(broker_pid)
-        time.sleep(1.0)  # let the drivers stop first, so they do not log a feedback fault
+        after, cpu1, broker1 = [b.state().commands_received for b in bases], _proc_cpu_s(), _cpu_of(broker_pid)
+        time.sleep(1.0)  # what arrives late still counts in rx+1s; the drivers stop first
+        drained = [b.state().commands_received for b in bases]
     finally:
         for base in bases:
             base.close()
@@ -157,6 +172,7 @@ def _bases_worker(port: int, broker_pid: int, channels: List[str], t_start: floa
             bus.shutdown()
     span = t_end - t_start
     results.put({"who": "bases", "rx_hz": {ch: (a - b) / span for ch, a, b in zip(channels, after, before)},
+                 "rx_late_hz": {ch: (d - b) / span for ch, d, b in zip(channels, drained, before)},
                  "cpu_pct": 100.0 * (cpu1 - cpu0) / span,
                  "broker_cpu_pct": 100.0 * (broker1 - broker0) / span})
 
@@ -178,33 +194,23 @@ def _cpu_of(pid: int) -> float:
         return 0.0
 
 
-def _driver_worker(port: int, channel: str, cmd_rate: float, phase_lock: bool,
-                   t_start: float, t_end: float, results) -> None:
+def _driver_worker(port: int, channel: str, cmd_rate: float, phase_lock: bool, rt_priority: int,
+                   window, go, results) -> None:
     from ..can.bus import open_bus
     from ..can.config import DriverConfig
-    from ..can.driver import BaseDriver
+    from ..can.driver import BaseDriver, DriverState
 
-    samples = int((t_end - t_start) * 200 * 1.5) + 100
     bus = open_bus({"interface": "socketcand", "host": "127.0.0.1", "port": port, "channel": channel})
-    driver = BaseDriver(bus, DriverConfig(timing_samples=samples, phase_lock=phase_lock)).start()
+    driver = BaseDriver(bus, DriverConfig(timing_samples=100000, phase_lock=phase_lock,
+                                          tx_realtime_priority=rt_priority)).start()
     try:
-        period = 1.0 / cmd_rate
-        tick = time.perf_counter()
-        started = False
-        while True:
-            now_wall = time.time()
-            if not started and now_wall >= t_start:
-                started = True
-                driver.latencies_s.clear()
-                driver.periods_s.clear()
-                cpu0, proc0 = driver.thread_cpu_s() or 0.0, _proc_cpu_s()
-            if now_wall >= t_end:
-                break
-            phase = 2.0 * math.pi * 0.2 * now_wall  # slowly varying, within every limit
-            driver.set_wheel_command(0.4 + 0.1 * math.sin(phase), 0.4 - 0.1 * math.sin(phase))
-            tick += period
-            time.sleep(max(0.0, tick - time.perf_counter()))
-        cpu1, proc1 = driver.thread_cpu_s() or 0.0, _proc_cpu_s()
+        deadline = time.monotonic() + 30.0
+        while driver.state is not DriverState.RUNNING and time.monotonic() < deadline:
+            time.sleep(0.01)
+        results.put({"ready": channel})
+        go.wait()
+        t_start, t_end = window[0], window[1]
+        (cpu0, proc0), (cpu1, proc1) = _command(driver, cmd_rate, t_start, t_end)
         periods = np.array(driver.periods_s) * 1e3
         latencies = np.array(driver.latencies_s) * 1e3
     finally:
@@ -220,3 +226,23 @@ def _driver_worker(port: int, channel: str, cmd_rate: float, phase_lock: bool,
                  "latency_p99_ms": _percentile(latencies, 99),
                  "cpu_pct": 100.0 * (cpu1 - cpu0) / span,
                  "process_cpu_pct": 100.0 * (proc1 - proc0) / span})
+
+
+def _command(driver, cmd_rate: float, t_start: float, t_end: float):
+    """Publish wheel commands at ``cmd_rate`` until ``t_end`` like a local planner; return the
+    (driver-thread, process) CPU seconds at ``t_start`` and at ``t_end``."""
+    period = 1.0 / cmd_rate
+    tick = time.perf_counter()
+    first = None
+    while True:
+        now_wall = time.time()
+        if first is None and now_wall >= t_start:
+            driver.latencies_s.clear()
+            driver.periods_s.clear()
+            first = (driver.thread_cpu_s() or 0.0, _proc_cpu_s())
+        if now_wall >= t_end:
+            return first, (driver.thread_cpu_s() or 0.0, _proc_cpu_s())
+        phase = 2.0 * math.pi * 0.2 * now_wall  # slowly varying, within every limit
+        driver.set_wheel_command(0.4 + 0.1 * math.sin(phase), 0.4 - 0.1 * math.sin(phase))
+        tick += period
+        time.sleep(max(0.0, tick - time.perf_counter()))

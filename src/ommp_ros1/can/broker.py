@@ -165,7 +165,7 @@ class Broker:
         self.stats["frames"] += 1
         now = asyncio.get_running_loop().time()
         for client in self._members.get(sender.channel, ()):
-            if client is sender or now < client.active_from:
+            if client is sender or now < client.active_from or client.transport.is_closing():
                 continue
             if client.transport.get_write_buffer_size() > MAX_BUFFERED_BYTES:
                 self.stats["dropped"] += 1

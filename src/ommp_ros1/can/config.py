@@ -124,6 +124,9 @@ class DriverConfig:
             command stream's jitter).
         phase_step_s: largest grid shift per period [s] (bounds the extra
             jitter and keeps the rate within step / period of nominal).
+        tx_realtime_priority: SCHED_FIFO priority (1-99) of the 0x111 thread; 0 keeps
+            the normal scheduler. Needs CAP_SYS_NICE (or an rtprio limit); without it
+            the driver warns and runs normally.
         cmd_timeout_s: no wheel command for this long -> zero-speed frames [s].
         feedback_timeout_s: no 0x221 for this long -> fault, zero speed [s].
         enable_period_s: 0x421 re-send period while the base is not in CAN mode [s].
@@ -142,6 +145,7 @@ class DriverConfig:
     phase_lock: bool = True
     phase_lag_s: float = 0.0005
     phase_step_s: float = 0.00005
+    tx_realtime_priority: int = 0
     cmd_timeout_s: float = 0.1
     feedback_timeout_s: float = 0.2
     enable_period_s: float = 0.1
@@ -166,6 +170,8 @@ class DriverConfig:
         half_period = 0.5 / self.command_rate_hz
         if not (0 <= self.phase_lag_s < half_period and 0 <= self.phase_step_s < 0.1 * half_period):
             raise ValueError("phase_lag_s must be in [0, half a period) and phase_step_s below 5 % of a period")
+        if not 0 <= self.tx_realtime_priority <= 99:
+            raise ValueError(f"tx_realtime_priority must be in 0..99, got {self.tx_realtime_priority}")
         if self.shutdown_zero_frames < 1 or self.timing_samples < 0:
             raise ValueError("shutdown_zero_frames must be >= 1 and timing_samples >= 0")
 

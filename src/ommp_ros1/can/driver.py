@@ -34,6 +34,7 @@ import collections
 import enum
 import logging
 import math
+import os
 import threading
 import time
 from dataclasses import dataclass
@@ -59,6 +60,14 @@ class DriverState(enum.Enum):
     RUNNING = "running"
     FAULT = "fault"
     STOPPED = "stopped"
+
+
+def _make_realtime(priority: int) -> None:
+    """Give the calling thread SCHED_FIFO ``priority`` (Linux); warn and go on where not permitted."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))  # 0 = this thread on Linux
+    except (AttributeError, OSError) as err:
+        _LOG.warning("cannot give the 0x111 thread real-time priority %d (%s); running without", priority, err)
 
 
 def wheel_to_twist(v_right: float, v_left: float, track_m: float) -> Tuple[float, float]:
@@ -290,6 +299,8 @@ class BaseDriver:
 
     # --- tx thread -------------------------------------------------------------
     def _tx_loop(self) -> None:
+        if self._cfg.tx_realtime_priority > 0:
+            _make_realtime(self._cfg.tx_realtime_priority)
         next_tick = time.perf_counter()
         while True:
             with self._cond:

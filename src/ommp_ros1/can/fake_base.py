@@ -44,7 +44,8 @@ _RECV_TIMEOUT_S = 0.05
 @dataclass(frozen=True)
 class FakeBaseState:
     """What the fake base is doing: control mode, vehicle state, error bits,
-    commanded and actual (linear [m/s], angular [rad/s]), and whether it reboots."""
+    commanded and actual (linear [m/s], angular [rad/s]), whether it reboots, the
+    0x111 it obeyed and every frame it decoded (lost or not)."""
 
     control_mode: int
     vehicle_state: int
@@ -53,6 +54,7 @@ class FakeBaseState:
     actual: Tuple[float, float]
     rebooting: bool
     commands_received: int
+    frames_received: int
 
 
 def _approach(value: float, target: float, step: float) -> float:
@@ -84,6 +86,7 @@ class FakeBase:
         self._vehicle_state = config.vehicle_state
         self._error_code = config.error_code
         self._commands = 0
+        self._frames = 0
         self._reboot_until = -math.inf
         self._power_on(time.perf_counter())
 
@@ -169,7 +172,8 @@ class FakeBase:
         """A snapshot of the simulated base."""
         with self._lock:
             return FakeBaseState(self._mode, self._vehicle_state, self._error_code, self._target,
-                                 self._actual, time.perf_counter() < self._reboot_until, self._commands)
+                                 self._actual, time.perf_counter() < self._reboot_until, self._commands,
+                                 self._frames)
 
     # --- receive -----------------------------------------------------------------
     def _rx_loop(self) -> None:
@@ -187,6 +191,7 @@ class FakeBase:
             except codec.CodecError:
                 continue  # the real base ignores what it does not know
             with self._lock:
+                self._frames += 1
                 if self._rng.random() >= self._loss and time.perf_counter() >= self._reboot_until:
                     self._obey(msg, time.perf_counter())
 
