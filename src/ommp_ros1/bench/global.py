@@ -13,7 +13,8 @@ its build time is printed apart. After the timed runs each row also gives every
 AGS order's minimum clearance and the fitted curves' (exact, by
 ``GridMap.clearance_at`` on every path point), and the process's peak RSS.
 
-``--tables`` times the distance table (Gram form) against scipy's cKDTree for
+The largest warehouse fleet is also planned with 1 and 2 threads in interleaved
+runs (the A* releases the GIL). ``--tables`` times the distance table (Gram form) against scipy's cKDTree for
 growing fleets; ``--libraries`` times the candidate compiled grid searches on
 the warehouse map. ``--json FILE`` writes every figure printed.
 
@@ -29,6 +30,7 @@ import os
 import resource
 import statistics
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Dict, List, Optional
 
@@ -75,6 +77,8 @@ def run(args: argparse.Namespace) -> int:
     planner = _planner(warehouse, args, figures, "warehouse")
     for n in counts:
         rows.append(_row(planner, warehouse.first(n), args.runs, "warehouse"))
+    if counts and planner.config.workers == 1:
+        figures["threads"] = _threads(planner, warehouse.first(max(counts)), args.runs)
     if not args.no_large:
         large = load_named("warehouse_64")
         rows.append(_row(_planner(large, args, figures, "warehouse_64"), large, args.runs, "warehouse_64"))
@@ -152,6 +156,22 @@ def _row(planner, scenario, runs: int, label: str) -> dict:
     for rid, err in failed.items():
         print(f"    not planned: {err}")
     return row
+
+
+def _threads(planner, scenario, runs: int) -> dict:
+    """Wall time of the same fleet with 1 and 2 planning threads, interleaved runs."""
+    from ..global_planner import GlobalPlanner
+    two = GlobalPlanner(scenario.map, replace(planner.config, workers=2))
+    times: Dict[int, List[float]] = {1: [], 2: []}
+    for _ in range(runs):
+        for workers, p in ((1, planner), (2, two)):
+            t0 = time.perf_counter()
+            p.plan_fleet(scenario.robots)
+            times[workers].append(time.perf_counter() - t0)
+    one_s, two_s = statistics.median(times[1]), statistics.median(times[2])
+    print(f"{len(scenario.robots)} warehouse robots, same run: 1 thread {one_s:.4f} s, 2 threads "
+          f"{two_s:.4f} s ({one_s / two_s:.2f} x)")
+    return {"one_thread_s": one_s, "two_threads_s": two_s, "speedup": one_s / two_s}
 
 
 def _clearances(grid_map, paths, radius: float) -> List[float]:
