@@ -69,6 +69,7 @@ class SimResult:
     sample_times: np.ndarray = field(default_factory=lambda: np.zeros(0))
     samples: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 5)))
     separation: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    yielding_events: list = field(default_factory=list)
 
 
 class Fleet:
@@ -165,7 +166,8 @@ class Fleet:
             reason = "; ".join(["not every robot could be planned: " + " | ".join(failures), reason])
         times, states = writer.arrays() if writer is not None else (np.zeros(0), np.zeros((0, 0, 5)))
         return SimResult(self.scenario, self.robots, self.now, reason, deadlock, self.events, self.safety,
-                         plan_wall, time.perf_counter() - wall0, times, states, np.array(separation))
+                         plan_wall, time.perf_counter() - wall0, times, states, np.array(separation),
+                         list(self.policy.events) if self.policy is not None else [])
 
     def _sample(self, writer: Optional[TrajectoryWriter], separation: List[float]) -> None:
         window = self.safety.take_window()

@@ -5,6 +5,9 @@ instants: ``t,robot,x,y,theta,v_left,v_right`` (s, -, m, m, rad, m/s, m/s).
 Rows are flushed as they are written, so a run that stops early (deadlock,
 error, Ctrl-C) leaves everything up to its last sample. ``summary.json`` has
 the issue's keys plus ``stop_reason``, which says why the run ended.
+``events.json`` lists what the summary only counts: every collision and
+obstacle contact (time, robots, place, depth), every replan answer, and the
+yielding rule's decisions.
 """
 from __future__ import annotations
 
@@ -95,6 +98,22 @@ def write_summary(path: str | Path, summary: Dict[str, Any]) -> Path:
         with open(path, "w", encoding="utf-8") as stream:
             json.dump(doc, stream, indent=2)
             stream.write("\n")
+    except OSError as err:
+        raise OutputError(f"{path}: cannot write ({err.strerror})") from err
+    return path
+
+
+def write_events(path: str | Path, result) -> Path:
+    """Write the collisions, obstacle contacts, replan answers and yielding decisions of a run."""
+    from dataclasses import asdict
+    policy = getattr(result, "yielding_events", None)
+    doc = {"collisions": [asdict(c) for c in result.safety.collisions],
+           "obstacle_contacts": [asdict(c) for c in result.safety.obstacle_contacts],
+           "replans": [asdict(e) for e in result.events],
+           "yielding": [list(e) for e in policy or ()]}
+    path = Path(path)
+    try:
+        path.write_text(json.dumps(_clean(doc), indent=1) + "\n", encoding="utf-8")
     except OSError as err:
         raise OutputError(f"{path}: cannot write ({err.strerror})") from err
     return path

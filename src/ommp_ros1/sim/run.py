@@ -1,7 +1,7 @@
 """One simulator run with its outputs: what ``python -m ommp_ros1 sim`` does, callable from code.
 
 ``simulate(scenario, config, out_dir)`` runs the fleet, streams
-``trajectories.csv``, writes ``summary.json`` (also when the run stops early:
+``trajectories.csv``, writes ``summary.json`` and ``events.json`` (also when the run stops early:
 deadlock, error, Ctrl-C) and, if asked, the plots and the animation.
 """
 from __future__ import annotations
@@ -19,7 +19,7 @@ from ..scenario import Scenario, validate
 from .config import SimConfig
 from .fleet import Fleet, SimResult
 from .metrics import build_summary
-from .output import TrajectoryWriter, prepare, write_summary
+from .output import TrajectoryWriter, prepare, write_events, write_summary
 
 LOG = logging.getLogger(__name__)
 PERTURB_M = 0.05  # largest start offset of --seed runs [m]
@@ -59,6 +59,7 @@ def simulate(scenario: Scenario, config: SimConfig, out_dir: str | Path, plots: 
     finally:
         writer.close()
     write_summary(out / "summary.json", build_summary(result))
+    write_events(out / "events.json", result)
     if plots:
         t0 = time.perf_counter()
         from .plots import write_all  # matplotlib only when figures are wanted

@@ -42,3 +42,35 @@ def two_routes() -> Scenario:
     rects = [(4.0, 3.0, 10.0, 5.0), (4.0, 6.0, 10.0, 8.0), (4.0, 0.0, 10.0, 2.0)]
     return scene("two_routes", 14.0, 8.0, rects, [("high", (12.8, 5.5, 3.1416), (1.0, 7.0, 3.1416)),
                                                   ("low", (1.0, 4.3, 0.0), (11.0, 4.3, 0.0))])
+
+
+def queue_pair() -> Scenario:
+    """The shipped queuing passage (1 m x 4 m) with a robot nearer it but with a shorter path.
+
+    ``near`` (3.4 m from the entrance, 9.7 m to go) would enter 0.3 s ahead of
+    ``far`` (4 m from it, 14.5 m to go): too close, so one of them must queue.
+    """
+    rects = [(8.0, 0.0, 12.0, 4.5), (8.0, 5.5, 12.0, 10.0)]
+    return scene("queue_pair", 20.0, 10.0, rects, [("far", (4.0, 5.0, 0.0), (18.5, 5.0, 0.0)),
+                                                   ("near", (5.0, 6.6, -0.49), (13.5, 6.5, 0.0))])
+
+
+def alone(scenario: Scenario, rid: str) -> Scenario:
+    """The scenario with only robot ``rid``."""
+    from dataclasses import replace
+    return replace(scenario, robots=tuple(r for r in scenario.robots if r.id == rid))
+
+
+def blocked_route() -> Scenario:
+    """``low``'s shorter way (the northern 1 m corridor) gets blocked by ``parker``, which
+    parks in it; the southern corridor is free and about as long.
+    """
+    rects = [(4.0, 3.0, 10.0, 5.0), (4.0, 6.0, 10.0, 8.0), (4.0, 0.0, 10.0, 2.0)]
+    return scene("blocked_route", 14.0, 8.0, rects, [("low", (1.0, 4.3, 0.0), (11.0, 4.3, 0.0)),
+                                                     ("parker", (9.0, 5.5, 3.1416), (7.0, 5.5, 3.1416))])
+
+
+def parked_in_lane() -> Scenario:
+    """A 1 m lane with a robot parked in its middle: the other cannot get by, ever."""
+    return scene("parked_in_lane", 12.0, 1.4, [], [("low", (1.2, 0.7, 0.0), (10.8, 0.7, 0.0)),
+                                                    ("parker", (6.5, 0.7, 3.1416), (6.0, 0.7, 3.1416))])

@@ -51,6 +51,8 @@ def test_a_run_that_cannot_finish_writes_what_it_has(tmp_path, room, capsys):
     times = np.array([float(r["t"]) for r in rows])
     assert np.all(np.diff(times) <= 0.05 + 1e-9) and times[-1] == pytest.approx(0.5)
     assert float(rows[-1]["x"]) > 0.6  # it moved
+    events = json.loads((out / "events.json").read_text())
+    assert set(events) == {"collisions", "obstacle_contacts", "replans", "yielding"}
     for name in ("trajectories.png", "speeds.png", "separation.png", "solve_times.png", "animation.gif"):
         assert (out / name).stat().st_size > 1000, name
     assert "0/1 robots arrived" in capsys.readouterr().out

@@ -43,3 +43,24 @@ def test_output_folder_errors_name_the_path(tmp_path):
         prepare(blocker / "sub")
     with pytest.raises(OutputError, match="is not a folder|cannot create"):
         prepare(blocker)
+
+
+def test_shipped_sim_yaml_equals_the_defaults():
+    from pathlib import Path
+
+    from ommp_ros1.config import from_dict, load_yaml
+    from ommp_ros1.sim.config import SimConfig
+
+    path = Path(__file__).resolve().parents[3] / "config" / "sim.yaml"
+    assert from_dict(SimConfig, load_yaml(path), "sim") == SimConfig()
+
+
+def test_bad_sim_config_names_the_key():
+    from ommp_ros1.config import from_dict
+    from ommp_ros1.errors import ConfigError
+    from ommp_ros1.sim.config import SimConfig
+
+    with pytest.raises(ConfigError, match="sim: unknown key.*speed"):
+        from_dict(SimConfig, {"speed": 1}, "sim")
+    with pytest.raises(ConfigError, match="priority must be one of remaining, id"):
+        from_dict(SimConfig, {"priority": "fifo"}, "sim")
