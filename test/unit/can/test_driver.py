@@ -209,3 +209,16 @@ def test_odometer_odometry_survives_a_base_reboot(make_bus):
         odom, truth = driver.odometry().pose, base.true_pose()
         assert odom.x > before  # no jump back to the restarted counters
         assert odom.x == pytest.approx(truth.x, abs=0.03)
+
+
+def test_realtime_priority_that_is_not_permitted_warns_and_runs(make_bus, monkeypatch, caplog):
+    import os
+
+    def refuse(*_args):
+        raise PermissionError(1, "Operation not permitted")
+
+    monkeypatch.setattr(os, "sched_setscheduler", refuse)
+    with FakeBase(make_bus(), FakeBaseConfig()), \
+            BaseDriver(make_bus(), DriverConfig(tx_realtime_priority=20)) as driver:
+        wait_for(lambda: driver.state is DriverState.RUNNING)
+    assert "cannot give the 0x111 thread real-time priority 20" in caplog.text
