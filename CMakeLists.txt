@@ -36,6 +36,7 @@ catkin_install_python(PROGRAMS
   nodes/fake_base
   nodes/can_bus
   nodes/global_planner
+  nodes/local_planner
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
 )
 
