@@ -68,6 +68,7 @@ class MotionTest(unittest.TestCase):
         f = FIXTURE
         f.wait(f.running, 20.0, "driver running in CAN mode")
         f.wait(lambda: f.pose is not None, 5.0, "true_pose")
+        other = rospy.wait_for_message("/r1/true_pose", PoseStamped, timeout=10.0).pose.position
         start = f.position()
         f.drive(0.45, 0.35, 1.5)  # 0.4 m/s, 0.222 rad/s
         (x0, y0), t0 = f.position(), time.monotonic()
@@ -80,6 +81,9 @@ class MotionTest(unittest.TestCase):
         self.assertEqual((f.odom.header.frame_id, f.odom.child_frame_id), ("r0/odom", "r0/base_link"))
         # odometry starts at zero; map -> r0/odom is the initial pose, so map -> base_link ~ truth
         self.assertGreater(math.hypot(x1 - start[0], y1 - start[1]), 0.5)
+        still = rospy.wait_for_message("/r1/true_pose", PoseStamped, timeout=5.0).pose.position
+        self.assertEqual((still.x, still.y), (other.x, other.y))  # r1's bus carried none of it
+        self.assertEqual((still.x, still.y), (5.0, 2.0))
         buffer = tf2_ros.Buffer()
         tf2_ros.TransformListener(buffer)
         transform = buffer.lookup_transform("map", "r0/base_link", rospy.Time(0), rospy.Duration(5.0))
