@@ -4,8 +4,10 @@
        scenario, started by fleet_spawner (roslaunch XML cannot loop over a robots file).
          roslaunch ommp_ros1 fleet.launch scenario:=warehouse robots:=8
          roslaunch ommp_ros1 fleet.launch map:=/path/m.yaml robots_file:=/path/r.yaml
-       Two fleets on one master: start each in its own namespace with its own can_port, e.g.
-         ROS_NAMESPACE=/fleet_a roslaunch ommp_ros1 fleet.launch can_port:=29601 -->
+       Two fleets on one master: start each in its own namespace; they may share one loopback bus
+       (robot channels are qualified by the namespace), e.g.
+         ROS_NAMESPACE=/fleet_a roslaunch ommp_ros1 fleet.launch
+         ROS_NAMESPACE=/fleet_b roslaunch ommp_ros1 fleet.launch can_bus:=false -->
   <arg name="scenario" default="warehouse" doc="a shipped scenario (ignored when map and robots_file are set)"/>
   <arg name="robots" default="0" doc="use the first N robots (0 = all)"/>
   <arg name="map" default="" doc="map_server YAML (with robots_file)"/>
@@ -14,6 +16,8 @@
   <arg name="spawn_robots" default="true" doc="false on a lab host: the robots run robot.launch themselves"/>
   <arg name="model" default="scout_mini" doc="base model of every robot (config/base_models.yaml)"/>
   <arg name="can_port" default="29536" doc="TCP port of the loopback bus on 127.0.0.1"/>
+  <arg name="can_bus" default="true" doc="start the loopback bus (false: share another fleet's on can_port)"/>
+  <arg name="local_planner" default="true" doc="false: robots without local planners (wiring tests)"/>
   <arg name="rviz" default="false"/>
   <arg name="viz" default="true" doc="publish fleet_markers"/>
   <arg name="record" default="" doc="bag file to record the fleet's topics to ('' = none)"/>
@@ -36,9 +40,10 @@
     <param name="startup_timeout_s" value="$(arg startup_timeout)"/>
     <param name="record" value="$(arg record)"/>
     <param name="spawn_robots" value="$(arg spawn_robots)"/>
-    <param if="$(arg sim)" name="can_port" value="$(arg can_port)"/>
+    <param if="$(eval sim and can_bus)" name="can_port" value="$(arg can_port)"/>
     <rosparam param="robot_args" subst_value="true">
-      {sim: $(arg sim), model: $(arg model), can_port: $(arg can_port), output: $(arg output)}
+      {sim: $(arg sim), model: $(arg model), can_port: $(arg can_port), output: $(arg output),
+       local_planner: $(arg local_planner)}
     </rosparam>
   </node>
 

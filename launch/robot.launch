@@ -22,10 +22,12 @@
   <arg name="driver_config" default="$(find ommp_ros1)/config/driver.yaml"/>
   <arg name="fake_base_config" default="$(find ommp_ros1)/config/fake_base.yaml"/>
   <arg name="move_base" default="true" doc="serve move_base_msgs/MoveBaseAction on move_base"/>
+  <arg name="local_planner" default="true" doc="false: drive wheel_cmd yourself (tests, teleoperation)"/>
   <arg name="output" default="log" doc="screen or log"/>
 
   <group ns="$(arg id)">
-    <node pkg="ommp_ros1" type="local_planner" name="local_planner" output="$(arg output)">
+    <node if="$(arg local_planner)" pkg="ommp_ros1" type="local_planner" name="local_planner"
+          output="$(arg output)">
       <rosparam command="load" file="$(arg local_planner_config)" ns="local_planner"/>
       <rosparam param="initial_pose" subst_value="true">[$(arg x), $(arg y), $(arg yaw)]</rosparam>
       <param name="frame_prefix" value="$(arg id)"/>
