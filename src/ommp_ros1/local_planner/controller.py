@@ -106,14 +106,14 @@ class WheelCommandSource:
 
     def command(self, t: float) -> Tuple[float, float]:
         """(v_right, v_left) [m/s] at time ``t`` [s], within the speed and acceleration limits."""
-        if self.plan is None:
+        plan = self.plan  # one read: set_plan may run in another thread (the node's solve timer)
+        if plan is None:
             want = np.zeros(2)
-        elif t <= self.plan.end_time:
-            want = np.array(self.plan.wheel_speeds(t))
+        elif t <= plan.end_time:
+            want = np.array(plan.wheel_speeds(t))
         else:
-            v_end = np.array(self.plan.wheel_speeds(self.plan.end_time))
-            want = brake_speeds(v_end, np.array([t - self.plan.end_time]),
-                                self.config.limits.wheel_accel_mps2)[0]
+            v_end = np.array(plan.wheel_speeds(plan.end_time))
+            want = brake_speeds(v_end, np.array([t - plan.end_time]), self.config.limits.wheel_accel_mps2)[0]
         lim = self.config.limits
         low = -lim.wheel_speed_mps if lim.allow_reverse else 0.0
         want = np.clip(want, low, lim.wheel_speed_mps)

@@ -1,0 +1,90 @@
+"""Conversions between the local planner's core types and its ROS messages."""
+from __future__ import annotations
+
+import math
+from typing import List, Optional, Sequence, Tuple
+
+import numpy as np
+import rospy
+from nav_msgs.msg import Odometry
+from ommp_ros1.msg import (LocalTrajectory, MovingObstacleArray, TrajectoryPoint, WeightedPath)
+
+from ..errors import InvalidState
+from ..local_planner.plan import LocalPlan
+from ..local_planner.priority import TrajectoryObstacle
+from ..local_planner.reference import ReferencePath
+from .conversions import quaternion_to_yaw
+
+
+def odom_to_state(msg: Odometry, initial: Tuple[float, float, float], axle_m: float) -> np.ndarray:
+    """[x, y, v_r, v_l, theta] in the map frame from odometry in ``<id>/odom``.
+
+    ``initial`` is the static map -> odom transform (x, y, yaw); the wheel speeds
+    come from the body twist (v, omega) and the axle track [m].
+    """
+    p, q = msg.pose.pose.position, msg.pose.pose.orientation
+    ox, oy, oyaw = initial
+    c, s = math.cos(oyaw), math.sin(oyaw)
+    yaw = oyaw + quaternion_to_yaw(q)
+    v, w = msg.twist.twist.linear.x, msg.twist.twist.angular.z
+    return np.array([ox + c * p.x - s * p.y, oy + s * p.x + c * p.y,
+                     v + 0.5 * w * axle_m, v - 0.5 * w * axle_m, yaw], dtype=float)
+
+
+def path_to_reference(msg: WeightedPath) -> ReferencePath:
+    """The path's poses as a ReferencePath; s from the remaining-length weights when given."""
+    xy = np.array([[ps.pose.position.x, ps.pose.position.y] for ps in msg.path.poses], dtype=float)
+    what = f"weighted_path of {msg.robot_id or '?'} (revision {msg.revision})"
+    if len(xy) == 0:
+        raise InvalidState(f"{what}: no poses")
+    s = None
+    if len(msg.weight) == len(xy):
+        s = float(msg.weight[0]) - np.asarray(msg.weight, dtype=float)
+    return ReferencePath.from_arrays(xy, s, what)
+
+
+def trajectory_to_obstacle(msg: LocalTrajectory, path_xy: Optional[np.ndarray]) -> TrajectoryObstacle:
+    """A neighbour's LocalTrajectory as a moving obstacle with its weight."""
+    t0 = msg.header.stamp.to_sec()
+    times = np.array([t0 + p.t for p in msg.points], dtype=float)
+    xy = np.array([[p.x, p.y] for p in msg.points], dtype=float).reshape(-1, 2)
+    return TrajectoryObstacle(msg.robot_id, times, xy, float(msg.radius), float(msg.weight), path_xy)
+
+
+def moving_obstacles(msg: MovingObstacleArray) -> List[TrajectoryObstacle]:
+    """People, forklifts, foreign robots: always higher priority (weight None)."""
+    t0 = msg.header.stamp.to_sec()
+    out = []
+    for ob in msg.obstacles:
+        times = np.array([t0 + p.t for p in ob.points], dtype=float)
+        xy = np.array([[p.x, p.y] for p in ob.points], dtype=float).reshape(-1, 2)
+        out.append(TrajectoryObstacle(ob.id, times, xy, float(ob.radius)))
+    return out
+
+
+def plan_to_msg(plan: LocalPlan, robot_id: str, radius: float, frame_id: str) -> LocalTrajectory:
+    """A LocalPlan as the LocalTrajectory the neighbours read."""
+    msg = LocalTrajectory()
+    msg.header.stamp = rospy.Time.from_sec(float(plan.times[0]))
+    msg.header.frame_id = frame_id
+    msg.robot_id, msg.weight, msg.radius = robot_id, float(plan.weight), float(radius)
+    t0 = float(plan.times[0])
+    msg.points = [TrajectoryPoint(t=float(t) - t0, x=float(q[0]), y=float(q[1]), theta=float(q[4]),
+                                  v_right=float(q[2]), v_left=float(q[3]))
+                  for t, q in zip(plan.times, plan.states)]
+    return msg
+
+
+def path_ahead(msg: WeightedPath, weight: float, reach_m: float) -> np.ndarray:
+    """The part of a neighbour's path from its current remaining length ``weight`` on, ``reach_m`` long."""
+    w = np.asarray(msg.weight, dtype=float)
+    xy = np.array([[ps.pose.position.x, ps.pose.position.y] for ps in msg.path.poses], dtype=float)
+    if len(w) != len(xy) or len(xy) == 0:
+        return xy.reshape(-1, 2)
+    keep = (w <= weight + 1e-6) & (w >= weight - reach_m)
+    return xy[keep] if np.any(keep) else xy[-1:]
+
+
+def names(ids: Sequence[str]) -> List[str]:
+    """Neighbour ids without empties or duplicates, order kept."""
+    return [i for i in dict.fromkeys(ids) if i]

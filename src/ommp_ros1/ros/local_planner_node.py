@@ -1,0 +1,230 @@
+"""``local_planner``: one per robot, in the robot's namespace (msg/TOPICS.md).
+
+Parameters (private):
+    ~local_planner (dict): :class:`LocalPlannerConfig` (``config/local_planner.yaml``).
+    ~initial_pose ([x, y, yaw], [0, 0, 0]): the static map -> <id>/odom transform.
+    ~robot_id (str, default: the namespace's last part).
+    ~frame_id (str, "map"): frame of the published trajectory and state.
+    ~odom_timeout (float, 0.5 s) and ~path_timeout (float, 5 s; 0 = never): older
+        odometry or global path -> controlled stop, state STOPPED with the reason.
+Subscribes: ``odom`` (nav_msgs/Odometry), ``weighted_path`` (WeightedPath),
+    ``neighbours`` (NeighbourSet), for each neighbour ``../<id>/local_trajectory``
+    (LocalTrajectory) and ``../<id>/weighted_path``, ``../map`` (OccupancyGrid,
+    latched) and ``../moving_obstacles`` (MovingObstacleArray).
+Publishes: ``local_trajectory`` (LocalTrajectory, 20 Hz), ``state`` (RobotState, 20 Hz),
+    ``replan_request`` (ReplanRequest, when the trigger rises), ``wheel_cmd``
+    (WheelCommand, 200 Hz). A bad configuration ends the node with a fatal log and
+    exit status 1; a bad input message is logged (throttled) and the robot stops.
+"""
+from __future__ import annotations
+
+import sys
+import threading
+import time
+from typing import Dict, Optional
+
+import numpy as np
+import rospy
+from geometry_msgs.msg import Point, Pose2D as Pose2DMsg
+from nav_msgs.msg import OccupancyGrid, Odometry
+from ommp_ros1.msg import (LocalTrajectory, MovingObstacleArray, NeighbourSet, ReplanRequest, RobotState,
+                           WeightedPath, WheelCommand)
+
+from ..config import from_dict
+from ..errors import OmmpError
+from ..local_planner import LocalPlanner, LocalPlannerConfig, WheelCommandSource
+from . import logbridge
+from .conversions import msg_to_grid
+from .local_planner_conv import (moving_obstacles, names, odom_to_state, path_ahead, path_to_reference,
+                                 plan_to_msg, trajectory_to_obstacle)
+
+
+class LocalPlannerNode:
+    """Wiring of one robot's LocalPlanner (see module doc)."""
+
+    def __init__(self, config: LocalPlannerConfig) -> None:
+        self.config = config
+        self.robot_id = str(rospy.get_param("~robot_id", rospy.get_namespace().strip("/").split("/")[-1] or "robot"))
+        self.initial = tuple(float(v) for v in rospy.get_param("~initial_pose", [0.0, 0.0, 0.0]))
+        self.frame_id = str(rospy.get_param("~frame_id", "map"))
+        self.odom_timeout = float(rospy.get_param("~odom_timeout", 0.5))
+        self.path_timeout = float(rospy.get_param("~path_timeout", 5.0))
+        self.parent = rospy.get_namespace().rstrip("/").rsplit("/", 1)[0] + "/"
+        self.lock = threading.Lock()
+        self.state: Optional[np.ndarray] = None
+        self.odom_time = self.path_time = -1.0
+        self.path: Optional[WeightedPath] = None
+        self.reference = None
+        self.trajectories: Dict[str, LocalTrajectory] = {}
+        self.paths: Dict[str, WeightedPath] = {}
+        self.subs: Dict[str, list] = {}
+        self.obstacles: list = []
+        self.planner = LocalPlanner(config, None, self.robot_id)
+        self.source = WheelCommandSource(config)
+        self.stopped_reason = ""
+        self.replan_sent_for = -1
+        self.pub_traj = rospy.Publisher("local_trajectory", LocalTrajectory, queue_size=1)
+        self.pub_state = rospy.Publisher("state", RobotState, queue_size=1)
+        self.pub_replan = rospy.Publisher("replan_request", ReplanRequest, queue_size=1)
+        self.pub_cmd = rospy.Publisher("wheel_cmd", WheelCommand, queue_size=1)
+        rospy.Subscriber("odom", Odometry, self.on_odom, queue_size=1)
+        rospy.Subscriber("weighted_path", WeightedPath, self.on_path, queue_size=1)
+        rospy.Subscriber("neighbours", NeighbourSet, self.on_neighbours, queue_size=1)
+        rospy.Subscriber(self.parent + "map", OccupancyGrid, self.on_map, queue_size=1)
+        rospy.Subscriber(self.parent + "moving_obstacles", MovingObstacleArray, self.on_moving, queue_size=1)
+
+    # ---- inputs -------------------------------------------------------------------
+    def on_odom(self, msg: Odometry) -> None:
+        state = odom_to_state(msg, self.initial, self.config.model.axle_track_m)
+        with self.lock:
+            self.state, self.odom_time = state, rospy.get_time()
+
+    def on_path(self, msg: WeightedPath) -> None:
+        try:
+            reference = path_to_reference(msg)
+        except OmmpError as err:
+            rospy.logwarn_throttle(5.0, "local_planner %s: %s", self.robot_id, err)
+            return
+        with self.lock:
+            if self.path is None or msg.revision != self.path.revision:
+                self.planner.trigger.reset(rospy.get_time())
+            self.path, self.reference, self.path_time = msg, reference, rospy.get_time()
+
+    def on_map(self, msg: OccupancyGrid) -> None:
+        grid = msg_to_grid(msg, f"{self.parent}map")
+        planner = LocalPlanner(self.config, grid, self.robot_id)
+        planner.prepare()  # builds (or loads compiled) solvers before it is swapped in
+        with self.lock:
+            planner.previous, planner.last_solved = self.planner.previous, self.planner.last_solved
+            self.planner = planner
+
+    def on_moving(self, msg: MovingObstacleArray) -> None:
+        try:
+            obstacles = moving_obstacles(msg)
+        except OmmpError as err:
+            rospy.logwarn_throttle(5.0, "local_planner %s: moving_obstacles: %s", self.robot_id, err)
+            return
+        with self.lock:
+            self.obstacles = obstacles
+
+    def on_neighbours(self, msg: NeighbourSet) -> None:
+        wanted = set(names(msg.neighbours)) - {self.robot_id}
+        for rid in set(self.subs) - wanted:
+            for sub in self.subs.pop(rid):
+                sub.unregister()
+            with self.lock:
+                self.trajectories.pop(rid, None)
+                self.paths.pop(rid, None)
+            self.planner.priority.forget(rid)
+        for rid in wanted - set(self.subs):
+            self.subs[rid] = [
+                rospy.Subscriber(f"{self.parent}{rid}/local_trajectory", LocalTrajectory,
+                                 self._store, (self.trajectories, rid), queue_size=1),
+                rospy.Subscriber(f"{self.parent}{rid}/weighted_path", WeightedPath,
+                                 self._store, (self.paths, rid), queue_size=1)]
+
+    def _store(self, msg, where) -> None:
+        table, rid = where
+        with self.lock:
+            if rid in self.subs:
+                table[rid] = msg
+
+    # ---- timers -------------------------------------------------------------------
+    def stale(self, now: float) -> str:
+        """Why the inputs cannot be trusted now ('' if they can)."""
+        if self.state is None or now - self.odom_time > self.odom_timeout:
+            return f"odometry stale (none for {self.odom_timeout:.2f} s)"
+        if self.reference is None:
+            return "no global path yet"
+        if self.path_timeout > 0 and now - self.path_time > self.path_timeout:
+            return f"global path stale (none for {self.path_timeout:.1f} s)"
+        return ""
+
+    def solve(self, _event=None) -> None:
+        now = rospy.get_time()
+        with self.lock:
+            reason = self.stale(now)
+            state, reference, planner, path = self.state, self.reference, self.planner, self.path
+            reach = 2 * self.config.limits.wheel_speed_mps * self.config.horizon.step_s * \
+                self.config.horizon.matching_points
+            neighbours = []
+            for rid, traj in self.trajectories.items():
+                ahead = path_ahead(self.paths[rid], traj.weight, reach) if rid in self.paths else None
+                neighbours.append((traj, ahead))
+            obstacles = list(self.obstacles)
+        if reason:
+            self.stop(now, reason, state)
+            return
+        try:
+            others = [trajectory_to_obstacle(t, a) for t, a in neighbours if t.points]
+            plan = planner.step(now, state, reference, others, obstacles)
+        except OmmpError as err:
+            self.stop(now, str(err), state)
+            rospy.logwarn_throttle(2.0, "local_planner %s: %s", self.robot_id, err)
+            return
+        self.stopped_reason = ""
+        self.source.set_plan(plan)
+        self.pub_traj.publish(plan_to_msg(plan, self.robot_id, self.config.model.robot_radius_m, self.frame_id))
+        self.publish_state(state, plan.weight, plan.replan, self.status_of(plan, state), plan.reason)
+        if plan.replan and path is not None and self.replan_sent_for != path.revision:
+            self.replan_sent_for = path.revision
+            self.request_replan(state, [o.id for o in others])
+
+    def status_of(self, plan, state) -> int:
+        if plan.weight < 0.1 and np.max(np.abs(state[2:4])) < 0.05:
+            return RobotState.ARRIVED
+        if plan.status != "solved":
+            return RobotState.STOPPED
+        return RobotState.WAITING if np.max(np.abs(plan.states[:, 2:4])) < 0.05 else RobotState.MOVING
+
+    def stop(self, now: float, reason: str, state) -> None:
+        if reason != self.stopped_reason:
+            rospy.logwarn("local_planner %s: controlled stop: %s", self.robot_id, reason)
+            self.source.stop(now, reason)
+            self.stopped_reason = reason
+        if state is not None:
+            status = RobotState.IDLE if self.reference is None else RobotState.STOPPED
+            self.publish_state(state, 0.0, False, status, reason)
+
+    def publish_state(self, state, weight, replan, status, message) -> None:
+        msg = RobotState(robot_id=self.robot_id, weight=float(weight), replan=bool(replan),
+                         status=status, message=message, v_right=float(state[2]), v_left=float(state[3]))
+        msg.header.stamp, msg.header.frame_id = rospy.Time.now(), self.frame_id
+        msg.pose = Pose2DMsg(float(state[0]), float(state[1]), float(state[4]))
+        self.pub_state.publish(msg)
+
+    def request_replan(self, state, blocking) -> None:
+        msg = ReplanRequest(robot_id=self.robot_id, blocking_robots=list(blocking),
+                            avoid_radius=float(2 * self.config.model.robot_radius_m + self.config.barrier.margin_m))
+        msg.header.stamp, msg.header.frame_id = rospy.Time.now(), self.frame_id
+        msg.pose = Pose2DMsg(float(state[0]), float(state[1]), float(state[4]))
+        with self.lock:
+            for rid in blocking:
+                traj = self.trajectories.get(rid)
+                if traj is not None and traj.points:
+                    msg.avoid.extend(Point(p.x, p.y, 0.0) for p in traj.points)
+        self.pub_replan.publish(msg)
+
+    def command(self, _event=None) -> None:
+        v_r, v_l = self.source.command(rospy.get_time())
+        msg = WheelCommand(v_right=v_r, v_left=v_l)
+        msg.header.stamp = rospy.Time.now()
+        self.pub_cmd.publish(msg)
+
+
+def main() -> None:
+    """Run the node."""
+    rospy.init_node("local_planner")
+    logbridge.attach()
+    try:
+        config = from_dict(LocalPlannerConfig, rospy.get_param("~local_planner", {}), "~local_planner")
+        node = LocalPlannerNode(config)
+    except OmmpError as err:
+        rospy.logfatal("local_planner: %s", err)
+        time.sleep(0.5)  # rosout publishes from a queue: let the fatal reach /rosout first
+        sys.exit(1)
+    horizon = config.horizon
+    rospy.Timer(rospy.Duration(1.0 / horizon.solve_hz), node.solve)
+    rospy.Timer(rospy.Duration(1.0 / horizon.control_hz), node.command)
+    rospy.on_shutdown(lambda: node.pub_cmd.publish(WheelCommand()))
+    rospy.spin()
