@@ -50,6 +50,7 @@ from .model import NU, NX, discrete_dynamics
 LOG = logging.getLogger(__name__)
 NXA = NX + 2  # augmented state: model state + previous position
 _FAR = 1.0e3  # distance of padding obstacles [m]
+_FORMULATION = ("nlp.py", "model.py", "cylinders.py")  # their text is part of the jit cache key
 _FEAS_TOL = 1e-5  # accepted constraint violation of a solution (m, m/s, rad)
 _OPT_FLAG = "-O1"  # -O2 compiles the K = 10 NLP in ~2 min on this machine for little gain
 
@@ -225,8 +226,11 @@ class LocalNlp:
         self._cbf_rows = np.array(rows, dtype=int).reshape(self.n, self.slots)
 
     def _cache_key(self) -> str:
-        blob = json.dumps([asdict(self.config), self.slots, self.sectors, self.solver_name, ca.__version__],
-                          sort_keys=True, default=str)
+        """Hash of everything the generated code depends on, the formulation's source included."""
+        here = Path(__file__).resolve().parent
+        source = "".join((here / name).read_text(encoding="utf-8") for name in _FORMULATION)
+        blob = json.dumps([asdict(self.config), self.slots, self.sectors, self.solver_name, ca.__version__,
+                           source], sort_keys=True, default=str)
         return hashlib.sha1(blob.encode()).hexdigest()[:16]
 
     # ---- solving -------------------------------------------------------------------

@@ -1,0 +1,48 @@
+"""Reference-path projection and the map half-planes."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ommp_ros1.errors import InvalidState
+from ommp_ros1.gridmap import GridMap
+from ommp_ros1.local_planner.reference import ReferencePath
+from ommp_ros1.local_planner.static import StaticObstacles
+
+
+def test_projection_and_remaining_length():
+    ref = ReferencePath.from_arrays([[0, 0], [4, 0], [4, 3]])
+    s, foot, tangent = ref.project(np.array([[2.0, 0.5], [4.5, 2.0]]))
+    np.testing.assert_allclose(s, [2.0, 6.0])
+    np.testing.assert_allclose(foot, [[2, 0], [4, 2]])
+    np.testing.assert_allclose(tangent, [[1, 0], [0, 1]])
+    assert ref.remaining(np.array([2.0, 0.5])) == pytest.approx(5.0)
+    np.testing.assert_allclose(ref.point_at(100.0), [4, 3])
+
+
+def test_reference_rejects_decreasing_s():
+    with pytest.raises(InvalidState, match="path r3: s must be"):
+        ReferencePath.from_arrays([[0, 0], [1, 0]], [1.0, 0.0], what="path r3")
+
+
+def test_half_planes_keep_the_disc_off_every_cell(config):
+    data = np.zeros((40, 40), dtype=np.int8)  # 4 m x 4 m at 0.1 m
+    data[:, 25:] = 100  # a wall from x = 2.5 m
+    grid = GridMap(data, 0.1)
+    static = StaticObstacles(grid, config)
+    p = np.array([[1.8, 2.0]])
+    planes = static.half_planes(p)[0]
+    active = planes[np.any(planes[:, :2] != 0, axis=1)]
+    assert len(active) >= 2  # the wall and the map border below or above
+    # Any point near the matching point (a plan moves 0.2 m per step from its warm
+    # start) that satisfies every half-plane keeps its disc off the blocked cells.
+    rng = np.random.default_rng(0)
+    for q in p[0] + rng.uniform(-0.4, 0.4, size=(2000, 2)):
+        if np.all(active[:, :2] @ q >= active[:, 2]):
+            assert grid.clearance_at(q[0], q[1], 1.0) >= config.model.robot_radius_m - 1e-9
+
+
+def test_half_planes_are_unused_in_open_space(config):
+    grid = GridMap(np.zeros((100, 100), dtype=np.int8), 0.1)
+    planes = StaticObstacles(grid, config).half_planes(np.array([[5.0, 5.0]]))
+    assert np.all(planes[..., :2] == 0.0) and np.all(planes[..., 2] == -1.0)
