@@ -10,8 +10,9 @@ row gives the median over ``--runs`` runs of the AGS time and the fitting time
 of the process CPU time it took (less disturbed by other load on a shared machine);
 the planner (configuration space) is built once per map, as the node does, and
 its build time is printed apart. After the timed runs each row also gives every
-AGS order's minimum clearance and the fitted curves' (exact, by
-``GridMap.clearance_at`` on every path point), and the process's peak RSS.
+AGS order's clearance and the fitted curves' (exact, by ``GridMap.clearance_at``
+on every path point): the fleet's minimum (its narrowest spot) and the mean of
+each robot's minimum; and the process's peak RSS.
 
 The largest warehouse fleet is also planned with 1 and 2 threads in interleaved
 runs (the A* releases the GIL). ``--tables`` times the distance table (Gram form) against scipy's cKDTree for
@@ -32,7 +33,7 @@ import statistics
 import time
 from dataclasses import replace
 from pathlib import Path
-from typing import Dict, List, Optional
+from typing import Dict, List, Tuple
 
 import numpy as np
 
@@ -73,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"bench global: median of {args.runs} runs; AGS and fit summed over robots, total = wall time "
           f"(load average {load[0]:.2f} on {os.cpu_count()} CPUs before the runs)")
     print(f"{'map':24s} {'robots':>6s} {'AGS s':>8s} {'fit s':>8s} {'total s':>8s} {'CPU s':>8s} {'paper total':>11s}"
-          f"  {'min clearance per order / curve [m]'}")
+          f"  {'clearance per order / curve [m]: fleet min, mean of robot mins'}")
     planner = _planner(warehouse, args, figures, "warehouse")
     for n in counts:
         rows.append(_row(planner, warehouse.first(n), args.runs, "warehouse"))
@@ -141,18 +142,21 @@ def _row(planner, scenario, runs: int, label: str) -> dict:
         fit.append(sum(p.fit_s for p in paths))
     paths = [r for r in results.values() if isinstance(r, GlobalPath)]
     failed = {k: str(v) for k, v in results.items() if not isinstance(v, GlobalPath)}
-    clear = _clearances(scenario.map, paths, planner.config.robot_radius_m)
+    clear, typical = _clearances(scenario.map, paths, planner.config.robot_radius_m)
     row = {"map": label, "robots": len(scenario.robots), "planned": len(paths),
            "ags_s": statistics.median(ags), "fit_s": statistics.median(fit),
            "total_s": statistics.median(total), "total_runs_s": total,
            "cpu_s": statistics.median(cpu),
            "min_clearance_per_order_m": clear[:-1], "min_clearance_curve_m": clear[-1],
+           "mean_robot_min_clearance_per_order_m": typical[:-1],
+           "mean_robot_min_clearance_curve_m": typical[-1],
            "failed": failed}
     paper = PAPER_TABLE3.get(row["robots"]) if label == "warehouse" else None
     print(f"{label:24s} {row['robots']:6d} {row['ags_s']:8.4f} {row['fit_s']:8.4f} {row['total_s']:8.4f} "
           f"{row['cpu_s']:8.4f} "
           f"{(f'{paper[2]:.4f}' if paper else '-'):>11s}  "
-          + " ".join(f"{c:.3f}" for c in clear[:-1]) + f" / {clear[-1]:.3f}")
+          + " ".join(f"{c:.3f}" for c in clear[:-1]) + f" / {clear[-1]:.3f}"
+          + "   mean " + " ".join(f"{c:.3f}" for c in typical[:-1]) + f" / {typical[-1]:.3f}")
     for rid, err in failed.items():
         print(f"    not planned: {err}")
     return row
@@ -174,17 +178,22 @@ def _threads(planner, scenario, runs: int) -> dict:
     return {"one_thread_s": one_s, "two_threads_s": two_s, "speedup": one_s / two_s}
 
 
-def _clearances(grid_map, paths, radius: float) -> List[float]:
-    """Min exact clearance [m] over all robots, per AGS order and for the fitted curves."""
+def _clearances(grid_map, paths, radius: float) -> Tuple[List[float], List[float]]:
+    """Exact clearance [m] per AGS order and for the fitted curves (last entry).
+
+    Returns the smallest over all robots (the fleet's narrowest spot) and the mean
+    over robots of each robot's smallest (where the orders' corridor shows).
+    """
     if not paths:
-        return [float("nan")]
+        return [float("nan")], [float("nan")]
     limit = radius + 1.0
-    orders = len(paths[0].orders)
 
-    def lowest(arrays) -> float:
-        return min(grid_map.clearance_at(float(x), float(y), limit) for xy in arrays for x, y in xy)
+    def lowest(xy) -> float:
+        return min(grid_map.clearance_at(float(x), float(y), limit) for x, y in xy)
 
-    return [lowest(p.orders[k][1:-1] for p in paths) for k in range(orders)] + [lowest(p.xy for p in paths)]
+    per_robot = np.array([[lowest(p.orders[k][1:-1] if len(p.orders[k]) > 2 else p.xy)
+                           for k in range(len(p.orders))] + [lowest(p.xy)] for p in paths])
+    return per_robot.min(axis=0).tolist(), per_robot.mean(axis=0).tolist()
 
 
 def _movingai(args: argparse.Namespace):
