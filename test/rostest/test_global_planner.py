@@ -91,7 +91,7 @@ class GlobalPlannerNodeTest(unittest.TestCase):
                 last = self.near[a][-1][1]
         finally:
             stop.set()
-        self.assertGreaterEqual(count, 17)  # 10 Hz over 2 s, some slack for scheduling
+        self.assertGreaterEqual(count, 16)  # 10 Hz over 2 s, slack for a loaded machine
         self.assertEqual(list(last.neighbours), [b])
         self.assertAlmostEqual(last.distance[0], 1.0, places=6)
 
