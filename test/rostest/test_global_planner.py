@@ -151,4 +151,8 @@ class GlobalPlannerNodeTest(unittest.TestCase):
 
 if __name__ == "__main__":
     rospy.init_node("test_global_planner")
+    only = rospy.get_param("~only", "")
+    if only:  # a launch that checks one behaviour runs just that test
+        for name in [n for n in dir(GlobalPlannerNodeTest) if n.startswith("test_") and n != only]:
+            delattr(GlobalPlannerNodeTest, name)
     rostest.rosrun("ommp_ros1", "test_global_planner", GlobalPlannerNodeTest)
