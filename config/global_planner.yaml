@@ -9,7 +9,7 @@ ags:
   penalty_radius_m: 0.2   # virtual obstacle disc around each lower-order turning point [m]
   penalty_cost: 5.0       # cost multiplier of those discs where hard walls would cut the way
   max_detour: 0.05        # a higher order may be at most 5 % longer than order 1
-  heuristic_weight: 1.0   # 1 = optimal A*
+  heuristic_weight: 1.0   # 1 = optimal A*; 1.2 is 15-40 % faster (paths +0.2 %) but weakens the order-N clearance gain
   window_margin_m: 3.0    # search window around start/goal (order 1) or order 1's path [m]
   coarsen: 2              # search on 2 x 2 blocks (1 = every cell); fit and check on every cell
 fit:

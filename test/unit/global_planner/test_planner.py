@@ -28,7 +28,8 @@ def _planner(name, **ags):
 @pytest.mark.parametrize("name", sorted(TRIPS))
 def test_paths_are_safe_exact_ended_finely_sampled_and_short(name, coarsen):
     planner = _planner(name, coarsen=coarsen)
-    shortest = GlobalPlanner(planner.map, GlobalPlannerConfig(ags=AgsConfig(order=1, coarsen=1)))
+    shortest = GlobalPlanner(planner.map, GlobalPlannerConfig(
+        ags=AgsConfig(order=1, coarsen=1, heuristic_weight=1.0)))
     for start, goal in TRIPS[name]:
         path = planner.plan("r1", start, goal)
         assert np.allclose(path.xy[0], start) and np.allclose(path.xy[-1], goal)
