@@ -29,6 +29,7 @@ Use :class:`LocalNlp`: fill an :class:`NlpInput`, call ``solve`` with a warm sta
 """
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import json
 import logging
@@ -361,22 +362,37 @@ def _compiled(name: str, nlp: dict, opts: dict, key: str, config: LocalPlannerCo
     """Generate C for the NLP's functions and compile it once; later calls reuse the library.
 
     The code is generated from a solver of the same plugin, since each plugin
-    asks for its own set of derivative functions.
+    asks for its own set of derivative functions. A lock file makes the robots
+    of a fleet that start together compile each library once between them.
     """
     folder = cache_dir(config)
     library = folder / f"local_nlp_{key}.so"
     if library.exists():
         return library
     folder.mkdir(parents=True, exist_ok=True)
+    with open(folder / f"local_nlp_{key}.lock", "w", encoding="utf-8") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)  # released when the file closes
+        if not library.exists():  # another process may have built it while we waited
+            LOG.info("compiling the local NLP into %s (once; later starts reuse it)", library)
+            _build_library(name, nlp, opts, folder, key, library)
+    return library
+
+
+def _build_library(name: str, nlp: dict, opts: dict, folder: Path, key: str, library: Path) -> None:
     gen = ca.nlpsol("gen", name, nlp, opts)
-    source = folder / f"local_nlp_{key}.c"
-    gen.generate_dependencies(source.name, {"with_header": False})
-    os.replace(source.name, source)
+    source = folder / f"local_nlp_{key}_{os.getpid()}.c"
+    here = os.getcwd()
+    os.chdir(folder)  # CasADi writes generated code into the working directory only
+    try:
+        gen.generate_dependencies(source.name, {"with_header": False})
+    finally:
+        os.chdir(here)
     tmp = library.with_suffix(f".{os.getpid()}.so")
     cmd = ["gcc", _OPT_FLAG, "-fPIC", "-shared", str(source), "-o", str(tmp), "-lm"]
     try:
-        subprocess.run(cmd, check=True, capture_output=True, timeout=600)
+        subprocess.run(cmd, check=True, capture_output=True, timeout=1200)
     except (OSError, subprocess.SubprocessError) as err:
         raise SolverFailed(f"cannot compile the local NLP ({source}): {err}", "jit") from err
-    os.replace(tmp, library)  # atomic: concurrent nodes never see half a library
-    return library
+    finally:
+        source.unlink(missing_ok=True)
+    os.replace(tmp, library)  # atomic: a reader never sees half a library
