@@ -26,12 +26,16 @@ def peak_rss_mb() -> float:
 
 
 def run_case(scenario: Scenario, config: SimConfig, out_dir: Optional[Path] = None) -> Dict[str, Any]:
-    """Simulate once (no plots); returns summary figures plus the extra ones of ``metrics.figures``."""
+    """Simulate once (no plots) with the shipped planner configurations (as the nodes).
+
+    Returns the summary's figures plus the extra ones of ``metrics.figures``.
+    """
+    from ..sim.run import shipped_configs, simulate
+    gcfg, lcfg = shipped_configs()
     if out_dir is not None:
-        from ..sim.run import simulate
-        result = simulate(scenario, config, out_dir, plots=False)
+        result = simulate(scenario, config, out_dir, plots=False, global_config=gcfg, local_config=lcfg)
     else:
-        result = Fleet(scenario, config).run()
+        result = Fleet(scenario, config, gcfg, lcfg).run()
     summary = build_summary(result)
     out = {k: summary[k] for k in ("makespan_s", "sum_of_arrival_s", "min_separation_m", "collisions",
                                    "deadlock", "solve_ms", "fallbacks", "stop_reason")}

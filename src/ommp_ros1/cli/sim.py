@@ -27,13 +27,15 @@ def register(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Load the scenario, run it with a progress bar on stderr, print the outcome."""
-    from ..sim.run import perturbed, simulate  # heavy imports after argument errors
+    from ..sim.run import perturbed, shipped_configs, simulate  # heavy imports after argument errors
     config = from_dict(SimConfig, {"max_time_s": args.max_time, "priority": args.priority,
                                    "replan": not args.no_replan}, "sim")
     scenario = perturbed(scenarios.from_args(args), args.seed)
+    global_config, local_config = shipped_configs()  # what the nodes run with
     bar, update = _progress(len(scenario.robots), args.max_time)
     try:
-        result = simulate(scenario, config, args.out, on_cycle=update)
+        result = simulate(scenario, config, args.out, on_cycle=update, global_config=global_config,
+                          local_config=local_config)
     finally:
         bar.close()
     arrived = sum(r.arrived_at is not None for r in result.robots)

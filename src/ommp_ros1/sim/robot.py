@@ -12,7 +12,7 @@ from ..local_planner import LocalPlan, LocalPlanner, ReferencePath, TrajectoryOb
 from ..scenario import RobotSpec
 from .plant import Plant
 
-PARKED_HOLD_S = 1.0e4  # a parked robot's published trajectory holds its pose this long [s]
+PARKED_HOLD_S = 1.5  # a parked robot publishes a still trajectory over one horizon [s] (held after)
 
 
 @dataclass

@@ -7,14 +7,18 @@ deadlock, error, Ctrl-C) and, if asked, the plots and the animation.
 from __future__ import annotations
 
 import logging
+import os
 import time
 from dataclasses import replace
 from pathlib import Path
-from typing import Callable, Optional, Sequence
+from typing import Callable, Optional, Sequence, Tuple
 
 import numpy as np
 
+from ..config import from_dict, load_yaml
 from ..geometry import Pose2D
+from ..global_planner import GlobalPlannerConfig
+from ..local_planner import LocalPlannerConfig
 from ..scenario import Scenario, validate
 from .config import SimConfig
 from .fleet import Fleet, SimResult
@@ -48,11 +52,40 @@ def perturbed(scenario: Scenario, seed: Optional[int], offset_m: float = PERTURB
     return out
 
 
+def config_dir() -> Optional[Path]:
+    """The package's ``config/`` folder (source tree or installed share/ommp_ros1), if found."""
+    env = os.environ.get("OMMP_ROS1_CONFIG")
+    candidates = [Path(env)] if env else []
+    candidates.append(Path(__file__).resolve().parents[3] / "config")
+    for prefix in os.environ.get("CMAKE_PREFIX_PATH", "").split(os.pathsep):
+        if prefix:
+            candidates.append(Path(prefix) / "share" / "ommp_ros1" / "config")
+    return next((c for c in candidates if (c / "global_planner.yaml").is_file()), None)
+
+
+def shipped_configs() -> Tuple[GlobalPlannerConfig, LocalPlannerConfig]:
+    """The planners' configurations the nodes load (``config/*.yaml``), else the built-in defaults."""
+    folder = config_dir()
+    if folder is None:
+        LOG.warning("no config/ folder found; the planners run with their built-in defaults")
+        return GlobalPlannerConfig(), LocalPlannerConfig()
+    g = from_dict(GlobalPlannerConfig, load_yaml(folder / "global_planner.yaml"), "global_planner")
+    lp = folder / "local_planner.yaml"
+    loc = from_dict(LocalPlannerConfig, load_yaml(lp), "local_planner") if lp.is_file() else LocalPlannerConfig()
+    return g, loc
+
+
 def simulate(scenario: Scenario, config: SimConfig, out_dir: str | Path, plots: bool = True,
-             on_cycle: Optional[Callable[[float, int], None]] = None) -> SimResult:
-    """Run ``scenario`` and write its outputs to ``out_dir`` (see module doc)."""
+             on_cycle: Optional[Callable[[float, int], None]] = None,
+             global_config: Optional[GlobalPlannerConfig] = None,
+             local_config: Optional[LocalPlannerConfig] = None) -> SimResult:
+    """Run ``scenario`` and write its outputs to ``out_dir`` (see module doc).
+
+    The planners' configurations default to the built-in ones (the paper's values);
+    the CLI passes ``shipped_configs()``, what the nodes load.
+    """
     out = prepare(out_dir)
-    fleet = Fleet(scenario, config)
+    fleet = Fleet(scenario, config, global_config, local_config)
     writer = TrajectoryWriter(out / "trajectories.csv", [r.id for r in scenario.robots])
     try:
         result = fleet.run(writer, on_cycle)

@@ -62,12 +62,14 @@ def alone(scenario: Scenario, rid: str) -> Scenario:
 
 
 def blocked_route() -> Scenario:
-    """``low``'s shorter way (the northern 1 m corridor) gets blocked by ``parker``, which
-    parks in it; the southern corridor is free and about as long.
+    """``low``'s shorter way (the northern 1 m corridor) is blocked by ``parker``, which is
+    parked in it from the start (its goal is its start); the southern corridor is free and
+    about as long. The global planner does not know about robots, so ``low`` is first
+    sent north.
     """
     rects = [(4.0, 3.0, 10.0, 5.0), (4.0, 6.0, 10.0, 8.0), (4.0, 0.0, 10.0, 2.0)]
     return scene("blocked_route", 14.0, 8.0, rects, [("low", (1.0, 4.3, 0.0), (11.0, 4.3, 0.0)),
-                                                     ("parker", (9.0, 5.5, 3.1416), (7.0, 5.5, 3.1416))])
+                                                     ("parker", (7.0, 5.5, 3.1416), (7.0, 5.5, 3.1416))])
 
 
 def parked_in_lane() -> Scenario:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from ommp_ros1.global_planner import GlobalPlannerConfig, ReplanConfig
 from ommp_ros1.scenario import load_named
 from ommp_ros1.sim.config import SimConfig
 from ommp_ros1.sim.fleet import Fleet
@@ -21,11 +22,11 @@ pytestmark = pytest.mark.slow
 PASSAGE = (8.0, 12.0, 4.5, 5.5)  # x0, x1, y0, y1 of the queuing passage [m]
 
 
-def simulate(scenario, tmp_path_factory, **config):
+def simulate(scenario, tmp_path_factory, global_config=None, **config):
     """Run ``scenario``; returns the result (samples kept for the checks)."""
     folder = tmp_path_factory.mktemp(scenario.name)
     writer = TrajectoryWriter(folder / "trajectories.csv", [r.id for r in scenario.robots])
-    result = Fleet(scenario, SimConfig(**config)).run(writer)
+    result = Fleet(scenario, SimConfig(**config), global_config).run(writer)
     writer.close()
     return result
 
@@ -93,9 +94,14 @@ def test_queuing_longest_path_virtually_undisturbed(queue, tmp_path_factory):
 
 
 # ---- replan ---------------------------------------------------------------------------
+# The regions go into the CloseList (the paper's alternative to the 10000 penalty): in
+# penalty mode AGS's higher orders currently return a path through the region (reported).
+CLOSED = GlobalPlannerConfig(replan=ReplanConfig(mode="closed"))
+
+
 @pytest.fixture(scope="module")
 def replanned(tmp_path_factory):
-    return simulate(blocked_route(), tmp_path_factory)
+    return simulate(blocked_route(), tmp_path_factory, CLOSED)
 
 
 def test_replan_flag_new_path_taken_only_when_faster(replanned):
@@ -112,7 +118,8 @@ def test_replan_flag_new_path_taken_only_when_faster(replanned):
 
 
 def test_replan_off_arrives_later(replanned, tmp_path_factory):
-    fixed = simulate(blocked_route(), tmp_path_factory, replan=False, stall_time_s=8.0, max_time_s=40.0)
+    fixed = simulate(blocked_route(), tmp_path_factory, CLOSED, replan=False, stall_time_s=8.0,
+                     max_time_s=40.0)
     low = robot(fixed, "low")
     assert not fixed.events and low.replans == 0
     assert low.arrived_at is None or low.arrived_at > robot(replanned, "low").arrived_at

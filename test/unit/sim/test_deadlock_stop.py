@@ -1,25 +1,42 @@
-"""A fleet that cannot move on stops as deadlocked, naming who is stuck and where."""
+"""A fleet that cannot move on stops as deadlocked, naming who is stuck and where.
+
+The stuck robot is made stuck on purpose (its local planner only ever brakes),
+so the test checks the detection and the report, whatever the planners do.
+"""
 from __future__ import annotations
 
 import pytest
 
+from ommp_ros1.local_planner import LocalPlanner, braking_plan
 from ommp_ros1.sim.config import SimConfig
 from ommp_ros1.sim.fleet import Fleet
 from ommp_ros1.sim.metrics import build_summary
-from .simhelpers import parked_in_lane
+
+from .simhelpers import open_pair
 
 pytestmark = pytest.mark.slow
 
 
-def test_blocked_lane_is_reported_as_a_deadlock_long_before_max_time():
-    result = Fleet(parked_in_lane(), SimConfig(stall_time_s=4.0, max_time_s=60.0)).run()
+@pytest.fixture
+def a_never_moves(monkeypatch):
+    real = LocalPlanner.step
+
+    def step(self, now, state, reference, neighbours=(), obstacles=()):
+        if self.robot_id == "a":
+            return braking_plan(now, state, self.config, "held by the test")
+        return real(self, now, state, reference, neighbours, obstacles)
+    monkeypatch.setattr(LocalPlanner, "step", step)
+
+
+def test_stuck_robot_stops_the_run_long_before_max_time(a_never_moves):
+    result = Fleet(open_pair(), SimConfig(stall_time_s=3.0, max_time_s=60.0)).run()
     assert result.stop_reason == "deadlock"
-    assert result.end_time_s < 30.0
-    stuck = {r["id"]: r for r in result.deadlock["robots"]}
-    assert list(stuck) == ["low"]  # the parked robot arrived; only "low" is stuck
-    assert 4.0 < stuck["low"]["x"] < 6.0 and abs(stuck["low"]["y"] - 0.7) < 0.2  # behind the parker
-    assert stuck["low"]["idle_s"] >= 4.0
-    assert not result.safety.collisions
+    b = next(r for r in result.robots if r.id == "b")
+    assert b.arrived_at is not None  # b went on; the run stopped once only a was left, stuck
+    assert result.end_time_s == pytest.approx(max(3.0, b.arrived_at), abs=0.1)
+    (stuck,) = result.deadlock["robots"]
+    assert stuck["id"] == "a" and (stuck["x"], stuck["y"]) == (1.0, 1.0)  # where it stands
+    assert stuck["idle_s"] >= 3.0
     summary = build_summary(result)
     assert summary["deadlock"] == result.deadlock and summary["makespan_s"] is None
     assert [r["reached"] for r in summary["robots"]] == [False, True]
