@@ -105,8 +105,15 @@ class WheelCommandSource:
         self.plan = braking_plan(now, state, self.config, reason)
 
     def command(self, t: float) -> Tuple[float, float]:
-        """(v_right, v_left) [m/s] at time ``t`` [s], within the speed and acceleration limits."""
+        """(v_right, v_left) [m/s] to hold from time ``t`` [s], within the speed and acceleration limits.
+
+        A command is held for one control period, so it is the plan's speed at the
+        end of that period: aiming at the speed at ``t`` would lag one period
+        behind, and since every new plan starts from the measured (lagging) speed,
+        braking would lose one period in every solve period (10 % at 200/20 Hz).
+        """
         plan = self.plan  # one read: set_plan may run in another thread (the node's solve timer)
+        t = t + 1.0 / self.config.horizon.control_hz
         if plan is None:
             want = np.zeros(2)
         elif t <= plan.end_time:

@@ -60,6 +60,7 @@ class LocalPlanner:
         self.previous: Optional[LocalPlan] = None
         self.last_solved: Optional[LocalPlan] = None  # fallbacks derive from it, so they never compound
         self._solvers: Dict[tuple, LocalNlp] = {}
+        self._line: Optional[tuple] = None  # (reference, b) of the last goal line
         self._rollout = discrete_dynamics(config.model, config.horizon.step_s).map(1)
 
     # ---- public -------------------------------------------------------------------
@@ -165,14 +166,20 @@ class LocalPlanner:
     def _goal_line(self, reference: ReferencePath, state: np.ndarray) -> np.ndarray:
         """The line across the path's end that the plan must not pass (no overshoot).
 
-        It is moved out to where the robot could stop from its current speed at
-        the acceleration limit, so the constraint never makes the NLP infeasible.
+        It lies just past the end, or where the robot could still stop from its
+        current speed at the acceleration limit if that is farther (so the NLP
+        stays feasible); for the same path it only moves outward when it must.
         """
         t_end = reference.project(reference.end[None])[2][0]
         v = 0.5 * (state[2] + state[3])
         vmax = max(abs(state[2]), abs(state[3]), 1e-9)
-        stop = max(v, 0.0) * vmax / (2.0 * self.config.limits.wheel_accel_mps2)
-        b = max(float(t_end @ reference.end) + _LINE_TOL, float(t_end @ state[:2]) + stop + _LINE_TOL)
+        reach = float(t_end @ state[:2]) + max(v, 0.0) * vmax / (2.0 * self.config.limits.wheel_accel_mps2)
+        wanted = max(float(t_end @ reference.end), reach) + _LINE_TOL
+        previous = self._line[1] if self._line is not None and self._line[0] is reference else np.inf
+        # Never farther out than last time unless the robot could not stop before it:
+        # re-deriving it from the speed every cycle lets a robot creep past its goal.
+        b = max(min(previous, wanted), reach + 0.2 * _LINE_TOL)
+        self._line = (reference, b)
         return np.array([t_end[0], t_end[1], b])
 
     def _fill_slot(self, data: NlpInput, j: int, o: TrajectoryObstacle, times, state) -> None:
