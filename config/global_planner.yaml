@@ -16,6 +16,7 @@ fit:
   degree: 3               # clamped NURBS degree
   max_rounds: 12          # midpoint-insertion rounds before FitError
   sample_spacing_m: 0.05  # largest spacing of the returned path [m]
+  key_tolerance_cells: 1.0 # first fit points: Douglas-Peucker vertices of the AGS path (0 = all turns)
   check_step_cells: 0.5   # first collision-check sampling step [cells] (gaps kept <= 0.9 cell)
 replan:
   mode: penalty           # penalty (heuristic value 10000) or closed (CloseList)

@@ -69,6 +69,8 @@ class FitConfig:
         degree: curve degree (clamped knot vector).
         max_rounds: midpoint-insertion rounds before fitting gives up (FitError).
         sample_spacing_m: largest spacing of the returned samples [m] (<= 0.05).
+        key_tolerance_cells: the first fit points are the AGS path's Douglas-Peucker
+            vertices within this many cells (0 = every turning point).
         check_step_cells: first sampling step of the collision check, in cells; spans
             are sampled finer until no gap exceeds 0.9 cell, so that every cell the
             curve crosses is visited.
@@ -77,6 +79,7 @@ class FitConfig:
     degree: int = 3
     max_rounds: int = 12
     sample_spacing_m: float = 0.05
+    key_tolerance_cells: float = 1.0
     check_step_cells: float = 0.5
 
     def validate(self) -> None:
@@ -87,6 +90,8 @@ class FitConfig:
             raise ValueError(f"max_rounds must be >= 1, got {self.max_rounds}")
         if not 0.0 < self.sample_spacing_m <= 0.05:
             raise ValueError(f"sample_spacing_m must lie in (0, 0.05], got {self.sample_spacing_m}")
+        if not 0.0 <= self.key_tolerance_cells <= 10.0:
+            raise ValueError(f"key_tolerance_cells must lie in [0, 10], got {self.key_tolerance_cells}")
         if not 0.0 < self.check_step_cells <= 0.9:
             raise ValueError(f"check_step_cells must lie in (0, 0.9], got {self.check_step_cells}")
 

@@ -1,7 +1,8 @@
 """Clamped NURBS fitting of an AGS path, with continuous collision checking (Section III.C).
 
-The fit points are cells of the AGS path (its turning points and both ends, the
-exact start and goal in place of their cells' centres). They are the control
+The fit points are cells of the AGS path (its Douglas-Peucker vertices, or all
+its turning points, and both ends, with the exact start and goal in place of
+their cells' centres). They are the control
 points of a clamped NURBS curve (``scipy.interpolate.BSpline`` on homogeneous
 coordinates, chord-length knot averaging), so the curve stays in the convex hull of
 nearby fit points and ends exactly at start and goal. The fit parameter of a fit
@@ -22,6 +23,7 @@ import math
 from dataclasses import dataclass
 from typing import Callable, List, Optional, Sequence, Tuple
 
+import cv2
 import numpy as np
 from scipy.interpolate import BSpline
 
@@ -110,6 +112,21 @@ def turning_indices(cells: np.ndarray) -> List[int]:
     steps = np.diff(cells, axis=0)
     turns = np.nonzero(np.any(steps[1:] != steps[:-1], axis=1))[0] + 1
     return [0] + turns.tolist() + [n - 1]
+
+
+def key_indices(cells: np.ndarray, tolerance_cells: float) -> List[int]:
+    """Initial fit points of a cell path: its Douglas-Peucker vertices (OpenCV's
+    ``approxPolyDP``, within ``tolerance_cells``), or every turning point if the
+    tolerance is 0. An 8-connected path approximating a slanted line turns at
+    almost every step; fitting only the vertices that matter gives a smoother curve,
+    and the refinement rounds add path points back wherever a span collides.
+    """
+    if tolerance_cells <= 0 or len(cells) < 3:
+        return turning_indices(cells)
+    pts = np.ascontiguousarray(cells[:, ::-1], dtype=np.int32).reshape(-1, 1, 2)
+    approx = cv2.approxPolyDP(pts, float(tolerance_cells), False).reshape(-1, 2)[:, ::-1]
+    index = {c: i for i, c in enumerate(map(tuple, cells.tolist()))}  # cells are never revisited
+    return sorted({index[c] for c in map(tuple, approx.tolist())} | {0, len(cells) - 1})
 
 
 def _ensure_count(keys: List[int], wanted: int) -> List[int]:

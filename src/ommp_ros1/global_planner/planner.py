@@ -30,7 +30,7 @@ from ..errors import GoalOccupied, NoPathFound, OutsideMap, PlannerError, StartO
 from ..gridmap import GridMap
 from .ags import GridSearch, augmented_search, coarsen_cost, coarsen_min
 from .config import GlobalPlannerConfig
-from .nurbs import GridChecker, fit_path, turning_indices
+from .nurbs import GridChecker, fit_path, key_indices
 from .replanning import avoid_cost
 
 PoseLike = Union[Sequence[float], np.ndarray]
@@ -196,7 +196,7 @@ class GlobalPlanner:
         polyline[0], polyline[-1] = _xy(start), _xy(goal)
         if len(polyline) == 1:
             polyline = np.array([_xy(start), _xy(goal)])
-        keys = turning_indices(paths[-1]) if len(paths[-1]) > 1 else [0, 1]
+        keys = key_indices(paths[-1], self.config.fit.key_tolerance_cells) if len(paths[-1]) > 1 else [0, 1]
         curve = fit_path(polyline, keys, self.checker, self.config.fit,
                          self.config.fit.check_step_cells * self.map.resolution, robot)
         t2 = time.perf_counter()

@@ -8,7 +8,7 @@ import pytest
 
 from ommp_ros1.errors import FitError
 from ommp_ros1.global_planner.config import FitConfig
-from ommp_ros1.global_planner.nurbs import GridChecker, fit_path, turning_indices
+from ommp_ros1.global_planner.nurbs import GridChecker, fit_path, key_indices, turning_indices
 
 from .conftest import RES, island_map
 
@@ -92,3 +92,24 @@ def test_rational_weights_pull_the_curve_towards_a_heavy_point():
 
     assert closest(heavy) < closest(plain)
     assert math.isclose(heavy.xy[-1][0], poly[-1][0]) and math.isclose(heavy.xy[-1][1], poly[-1][1])
+
+
+def test_key_indices_keep_only_the_vertices_that_matter():
+    # a slanted staircase: turns at every other step, but one straight line within a cell
+    stairs = np.array([(r // 2, r) for r in range(20)])
+    assert len(turning_indices(stairs)) > 10
+    assert key_indices(stairs, 1.0) == [0, 19]
+    corner = np.array([(0, c) for c in range(10)] + [(r, 9) for r in range(1, 10)])
+    assert key_indices(corner, 1.0) == [0, 9, 18]
+    assert key_indices(stairs, 0.0) == turning_indices(stairs)
+
+
+def test_douglas_peucker_fit_points_give_a_smoother_curve():
+    free = _open(60, 60)
+    cells = np.array([(r // 3, r) for r in range(5, 55)])
+    poly = _centres(cells)
+    every = fit_path(poly, turning_indices(cells), _checker(free), FitConfig(), RES / 2)
+    few = fit_path(poly, key_indices(cells, 1.0), _checker(free), FitConfig(), RES / 2)
+    turning = [np.sum(np.abs(c.curvature[:-1]) * np.diff(c.s)) for c in (every, few)]
+    assert turning[1] < 0.5 * turning[0]
+    assert not _checker(free).hits(few.xy).any()
