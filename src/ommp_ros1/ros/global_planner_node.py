@@ -93,6 +93,7 @@ class GlobalPlannerNode:
                                     config.comm_radius_m, float(rospy.get_param("~v_ref", 0.5)))
         self.radius = config.comm_radius_m
         self._replanned: Dict[str, bool] = {}
+        self._msgs: Dict[str, tuple] = {}
         self.pub: Dict[str, Dict[str, rospy.Publisher]] = {}
         for rid in self.service.robots:
             self.pub[rid] = {
@@ -168,13 +169,16 @@ class GlobalPlannerNode:
         self.pub[rid]["status"].publish(msg)
 
     def _publish_path(self, rid: str) -> None:
-        path = self.service.path(rid)
+        path, revision = self.service.path(rid), self.service.revision(rid)
         if path is None:
             return
-        plain, weighted = path_msgs(path, self.frame_id, rospy.Time.now(), self.service.revision(rid),
-                                    self._replanned.get(rid, False))
-        self.pub[rid]["path"].publish(plain)
-        self.pub[rid]["weighted"].publish(weighted)
+        cached = self._msgs.get(rid)
+        if cached is None or cached[0] != revision:  # build once per path: re-broadcasts reuse it
+            cached = (revision, *path_msgs(path, self.frame_id, rospy.Time.now(), revision,
+                                           self._replanned.get(rid, False)))
+            self._msgs[rid] = cached
+        self.pub[rid]["path"].publish(cached[1])
+        self.pub[rid]["weighted"].publish(cached[2])
 
     def _rebroadcast(self, _event) -> None:
         for rid in self.service.robots:
