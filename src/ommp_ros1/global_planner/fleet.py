@@ -193,20 +193,24 @@ class FleetService:
             finally:
                 self._jobs.task_done()
 
+    def _failed(self, robot: str, kind: str, err: Exception) -> Outcome:
+        if not isinstance(err, PlannerError):  # a non-finite pose or radius in a request
+            err = PlannerError(f"robot {robot}: bad {kind} request: {err}", robot=robot)
+        log.debug("%s", err)
+        return Outcome(robot, kind, self.path(robot), self.revision(robot), error=err)
+
     def _plan(self, robot: str, start: XY, goal: XY) -> Outcome:
         try:
             path = self.planner.plan(robot, start, goal)
-        except PlannerError as err:
-            log.debug("%s", err)
-            return Outcome(robot, "plan", self.path(robot), self.revision(robot), error=err)
+        except (PlannerError, ValueError) as err:
+            return self._failed(robot, "plan", err)
         return self._adopt(robot, "plan", path)
 
     def _replan(self, robot: str, position: XY, avoid: np.ndarray, radius: Optional[float]) -> Outcome:
         try:
             new = self.planner.replan(robot, position, self._goal[robot], avoid, radius)
-        except PlannerError as err:
-            log.debug("%s", err)
-            return Outcome(robot, "replan", self.path(robot), self.revision(robot), error=err)
+        except (PlannerError, ValueError) as err:
+            return self._failed(robot, "replan", err)
         old = self.path(robot)
         if old is None:
             return self._adopt(robot, "replan", new)

@@ -110,3 +110,13 @@ def test_unknown_robot_and_bad_state_are_rejected(fleet):
         fleet.set_goal("zz", (1.0, 1.0))
     with pytest.raises(ValueError, match="non-finite"):
         fleet.update_state("a", float("nan"), 1.0, 0.0)
+
+
+def test_a_non_finite_request_is_reported_not_dropped(fleet):
+    fleet.replan("a", (float("nan"), 1.0), BLOCKER, 0.7)
+    fleet.set_goal("c", (float("inf"), 1.0))
+    assert fleet.wait_idle()
+    replan, goal = fleet.outcomes[-2], fleet.outcomes[-1]
+    assert replan.robot == "a" and "robot a: bad replan request" in str(replan.error)
+    assert goal.robot == "c" and "robot c: bad plan request" in str(goal.error)
+    assert fleet.path("a") is replan.path and replan.revision == 1
