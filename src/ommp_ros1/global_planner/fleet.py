@@ -118,12 +118,14 @@ class FleetService:
             self._jobs.put(("plan", rid, self._start[rid], self._goal[rid]))
 
     def set_goal(self, robot: str, goal: XY) -> None:
-        """Plan ``robot`` from where it is (its start if no state yet) to a new goal."""
+        """Plan ``robot`` from where it is (its start if no state yet) to a new goal.
+
+        The goal takes effect (for later replans too) only if it can be planned.
+        """
         self._check(robot)
         with self._lock:
-            self._goal[robot] = (float(goal[0]), float(goal[1]))
             here = self._progress[robot].last_xy or self._start[robot]
-        self._jobs.put(("plan", robot, here, self._goal[robot]))
+        self._jobs.put(("plan", robot, here, (float(goal[0]), float(goal[1]))))
 
     def replan(self, robot: str, position: XY, avoid_xy: np.ndarray, radius_m: Optional[float]) -> None:
         """Algorithm 3 for ``robot`` at ``position``, avoiding discs around ``avoid_xy``."""
@@ -204,11 +206,15 @@ class FleetService:
             path = self.planner.plan(robot, start, goal)
         except (PlannerError, ValueError) as err:
             return self._failed(robot, "plan", err)
+        with self._lock:
+            self._goal[robot] = goal  # a failed goal leaves the robot's old goal in force
         return self._adopt(robot, "plan", path)
 
     def _replan(self, robot: str, position: XY, avoid: np.ndarray, radius: Optional[float]) -> Outcome:
         try:
-            new = self.planner.replan(robot, position, self._goal[robot], avoid, radius)
+            with self._lock:
+                goal = self._goal[robot]
+            new = self.planner.replan(robot, position, goal, avoid, radius)
         except (PlannerError, ValueError) as err:
             return self._failed(robot, "replan", err)
         old = self.path(robot)
