@@ -124,7 +124,8 @@ class DriverConfig:
             command stream's jitter).
         phase_step_s: largest grid shift per period [s] (bounds the extra
             jitter and keeps the rate within step / period of nominal).
-        tx_realtime_priority: SCHED_FIFO priority (1-99) of the 0x111 thread; 0 keeps
+        tx_realtime_priority: SCHED_FIFO priority (1-99) of the 0x111 thread (the rx
+            thread gets one less, so that it never holds the GIL preempted); 0 keeps
             the normal scheduler. Needs CAP_SYS_NICE (or an rtprio limit); without it
             the driver warns and runs normally.
         cmd_timeout_s: no wheel command for this long -> zero-speed frames [s].

@@ -22,6 +22,12 @@ until a fresh 0x211 confirms it); ``stopped`` after :meth:`close`. Outside
 ``running``, with an e-stopped base, or when no wheel command came for
 ``cmd_timeout_s``, the frames carry zero speed.
 
+Threads never wait for each other on the 200 Hz path: the tx thread sleeps on
+an Event, reads the latest command as one atomically replaced tuple, and takes
+the state lock only for a state change; each thread owns its counters. (A lock
+held by a preempted rx thread would otherwise delay the tick: priority inversion
+on a busy machine.)
+
 Odometry: by default from 0x221, like the vendor nodes. 0x311 would survive
 lost frames (its distances are cumulative), but on these skid-steer bases the
 yaw from ``(d_right - d_left) / track`` needs an effective track that slip makes
@@ -67,7 +73,8 @@ def _make_realtime(priority: int) -> None:
     try:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))  # 0 = this thread on Linux
     except (AttributeError, OSError) as err:
-        _LOG.warning("cannot give the 0x111 thread real-time priority %d (%s); running without", priority, err)
+        _LOG.warning("cannot give the %s thread real-time priority %d (%s); running without",
+                     threading.current_thread().name, priority, err)
 
 
 def wheel_to_twist(v_right: float, v_left: float, track_m: float) -> Tuple[float, float]:
@@ -158,17 +165,16 @@ class BaseDriver:
         self._cfg = config
         self._base = config.base()
         self._period = 1.0 / config.command_rate_hz
-        self._cond = threading.Condition()
+        self._lock = threading.Lock()  # state changes and feedback; never held while sending
         self._send_lock = threading.Lock()
         now = time.perf_counter()
         self._state = DriverState.ENABLING
         self._started = now
-        self._stop = False
+        self._stop = threading.Event()
+        self._stopped = False
         self._threads: Tuple[threading.Thread, ...] = ()
-        # wheel command: (linear, angular) after limits, when, sequence number
-        self._cmd = (0.0, 0.0)
-        self._cmd_time: Optional[float] = None
-        self._cmd_seq = 0
+        # latest wheel command, replaced as one tuple: linear, angular (limited), when, sequence
+        self._command: Tuple[float, float, Optional[float], int] = (0.0, 0.0, None, 0)
         self._sent_seq = 0
         self._last_send = -math.inf
         self._next_enable = now
@@ -181,7 +187,10 @@ class BaseDriver:
         self._odom = Odometry(self._base.track_m,
                               max_step_m=self._base.max_linear_mps * config.feedback_timeout_s)
         self._motors: Dict[int, Dict[str, float]] = {}
-        self._counts: collections.Counter = collections.Counter()
+        # counters, each written by one thread only (keys fixed up front, so reading is safe)
+        self._tx_counts = dict.fromkeys(("tx", "bus_errors_tx", "enable_requests", "feedback_faults"), 0)
+        self._rx_counts = dict.fromkeys(("rx", "unknown", "short", "error_frames", "bus_errors_rx"), 0)
+        self._rejected = 0
         self._rx_rates = _RateMeter(now)
         self._tx_rates = _RateMeter(now)
         self._known_ids = frozenset(codec.known_ids())
@@ -204,11 +213,11 @@ class BaseDriver:
 
     def close(self) -> None:
         """Stop streaming, send zero speed, then standby (0x421 b0 = 0); join the threads."""
-        with self._cond:
-            if self._state is DriverState.STOPPED:
+        with self._lock:
+            if self._stopped:
                 return
-            self._stop = True
-            self._cond.notify_all()
+            self._stopped = True
+        self._stop.set()
         tx = self._threads[0] if self._threads else None
         if tx is not None:
             tx.join()
@@ -216,7 +225,7 @@ class BaseDriver:
             self._send(fr.MotionCommand(0.0, 0.0))
             time.sleep(self._period)
         self._send(fr.ControlModeCommand(fr.MODE_STANDBY))
-        with self._cond:
+        with self._lock:
             self._state = DriverState.STOPPED
         for thread in self._threads[1:]:
             thread.join()
@@ -238,27 +247,24 @@ class BaseDriver:
                 in force until the command timeout).
         """
         if not (math.isfinite(v_right) and math.isfinite(v_left)):
-            with self._cond:
-                self._counts["rejected_commands"] += 1
+            with self._lock:
+                self._rejected += 1
             raise ValueError(f"wheel command v_right={v_right!r}, v_left={v_left!r} is not finite")
         linear, angular = wheel_to_twist(v_right, v_left, self._base.track_m)
         linear, angular = limit_twist(linear, angular, self._base.max_linear_mps, self._base.max_angular_radps)
-        with self._cond:
-            self._cmd = (linear, angular)
-            self._cmd_time = time.perf_counter()
-            self._cmd_seq += 1
+        with self._lock:  # callers may be several threads; the tx thread never takes this
+            self._command = (linear, angular, time.perf_counter(), self._command[3] + 1)
         return linear, angular
 
     # --- outputs -----------------------------------------------------------------
     @property
     def state(self) -> DriverState:
         """The state machine's current state."""
-        with self._cond:
-            return self._state
+        return self._state
 
     def odometry(self) -> OdometryReading:
         """The current odometry estimate."""
-        with self._cond:
+        with self._lock:
             return OdometryReading(self._odom.pose, self._twist[0], self._twist[1],
                                    self._last_motion_stamp or 0.0)
 
@@ -276,12 +282,13 @@ class BaseDriver:
     def status(self) -> DriverStatus:
         """A diagnostics snapshot (see :class:`DriverStatus`)."""
         now = time.perf_counter()
-        with self._cond:
+        counts = dict(self._rx_counts)
+        counts.update(self._tx_counts)
+        counts["bus_errors"] = counts.pop("bus_errors_tx") + counts.pop("bus_errors_rx")
+        rates = dict(self._rx_rates.rates)  # each meter is rolled by its own thread
+        rates.update(self._tx_rates.rates)
+        with self._lock:
             system = self._system
-            self._rx_rates.roll(now)
-            self._tx_rates.roll(now)
-            rates = dict(self._rx_rates.rates)
-            rates.update(self._tx_rates.rates)
             code = system.error_code if system else 0
             return DriverStatus(
                 state=self._state.value,
@@ -293,7 +300,7 @@ class BaseDriver:
                 cmd_timed_out=self._cmd_timed_out(now),
                 feedback_age_s=None if self._last_motion is None else now - self._last_motion,
                 rates_hz=rates,
-                counts=dict(self._counts, odometer_resets=self._odom.resets),
+                counts=dict(counts, rejected_commands=self._rejected, odometer_resets=self._odom.resets),
                 motors={k: dict(v) for k, v in self._motors.items()},
             )
 
@@ -303,16 +310,14 @@ class BaseDriver:
             _make_realtime(self._cfg.tx_realtime_priority)
         next_tick = time.perf_counter()
         while True:
-            with self._cond:
-                while not self._stop and time.perf_counter() < next_tick:
-                    self._cond.wait(max(0.0, next_tick - time.perf_counter()))
-                if self._stop:
-                    return
-                now = time.perf_counter()
-                self._check_feedback(now)
-                msg, seq, cmd_time = self._motion_command(now)
-                enable = self._enable_due(now)
-                fresh = seq != self._sent_seq
+            delay = next_tick - time.perf_counter()
+            if (delay > 0 and self._stop.wait(delay)) or self._stop.is_set():
+                return
+            now = time.perf_counter()
+            self._check_feedback(now)
+            msg, seq, cmd_time = self._motion_command(now)
+            enable = self._enable_due(now)
+            fresh = seq != self._sent_seq
             self._send_motion(msg, seq, cmd_time)
             if enable:
                 self._send(fr.ControlModeCommand(fr.MODE_CAN))
@@ -339,22 +344,31 @@ class BaseDriver:
 
     def _motion_command(self, now: float) -> Tuple[fr.MotionCommand, int, Optional[float]]:
         """The 0x111 to send now (zero unless running, normal and commanded)."""
-        seq, cmd_time = self._cmd_seq, self._cmd_time
-        moving = (self._state is DriverState.RUNNING and self._system is not None
-                  and self._system.vehicle_state == fr.VEHICLE_NORMAL and not self._cmd_timed_out(now))
-        linear, angular = self._cmd if moving else (0.0, 0.0)
+        linear, angular, cmd_time, seq = self._command  # one atomic read
+        system = self._system
+        moving = (self._state is DriverState.RUNNING and system is not None
+                  and system.vehicle_state == fr.VEHICLE_NORMAL and not self._cmd_timed_out(now, cmd_time))
+        if not moving:
+            linear = angular = 0.0
         return fr.MotionCommand(linear, angular), seq, cmd_time
 
-    def _cmd_timed_out(self, now: float) -> bool:
-        return self._cmd_time is None or now - self._cmd_time > self._cfg.cmd_timeout_s
+    def _cmd_timed_out(self, now: float, cmd_time: Optional[float] = None) -> bool:
+        cmd_time = self._command[2] if cmd_time is None else cmd_time
+        return cmd_time is None or now - cmd_time > self._cfg.cmd_timeout_s
 
     def _check_feedback(self, now: float) -> None:
-        last = self._started if self._last_motion is None else self._last_motion
-        if self._state is not DriverState.FAULT and now - last > self._cfg.feedback_timeout_s:
+        last = self._last_motion
+        if self._state is DriverState.FAULT or now - (self._started if last is None else last) \
+                <= self._cfg.feedback_timeout_s:
+            return  # the common case, decided without the lock
+        with self._lock:
+            last = self._started if self._last_motion is None else self._last_motion
+            if self._state in (DriverState.FAULT, DriverState.STOPPED) or now - last <= self._cfg.feedback_timeout_s:
+                return
             _LOG.warning("%s: no motion feedback (0x221) for %.3f s: fault",
                          getattr(self._bus, "channel_info", "bus"), now - last)
             self._state = DriverState.FAULT
-            self._counts["feedback_faults"] += 1
+            self._tx_counts["feedback_faults"] += 1
             # the base may be rebooting: its 0x311 counters restart, so re-baseline them
             self._odom.reset(self._odom.pose)
 
@@ -362,71 +376,72 @@ class BaseDriver:
         if self._state is DriverState.RUNNING or now < self._next_enable:
             return False
         self._next_enable = now + self._cfg.enable_period_s
-        self._counts["enable_requests"] += 1
+        self._tx_counts["enable_requests"] += 1
         return True
 
     def _send_motion(self, msg: fr.MotionCommand, seq: int, cmd_time: Optional[float]) -> None:
         before = time.perf_counter()
         self._send(msg)
         after = time.perf_counter()
-        with self._cond:
-            if self._cfg.timing_samples:
-                if self._last_send > -math.inf:
-                    self.periods_s.append(before - self._last_send)
-                if seq != self._sent_seq and cmd_time is not None:
-                    self.latencies_s.append(after - cmd_time)
-            self._last_send = before
-            self._sent_seq = seq
-            self._tx_rates.add(fr.MOTION_COMMAND_ID, after)
+        if self._cfg.timing_samples:
+            if self._last_send > -math.inf:
+                self.periods_s.append(before - self._last_send)
+            if seq != self._sent_seq and cmd_time is not None:
+                self.latencies_s.append(after - cmd_time)
+        self._last_send = before
+        self._sent_seq = seq
+        self._tx_rates.add(fr.MOTION_COMMAND_ID, after)
 
     def _send(self, msg) -> None:
+        """Encode and send; a failure is counted (tx thread, or close() after it ended)."""
         frame = codec.encode(msg)
         message = can.Message(arbitration_id=frame.arbitration_id, data=frame.data, is_extended_id=False)
         try:
             with self._send_lock:
                 self._bus.send(message)
         except (can.CanError, OSError) as err:
-            with self._cond:
-                self._counts["bus_errors"] += 1
+            self._tx_counts["bus_errors_tx"] += 1
             _LOG.debug("send 0x%03X failed: %s", frame.arbitration_id, err)
             return
-        with self._cond:
-            self._counts["tx"] += 1
+        self._tx_counts["tx"] += 1
 
     # --- rx thread -------------------------------------------------------------
     def _rx_loop(self) -> None:
-        while True:
-            with self._cond:
-                if self._state is DriverState.STOPPED:
-                    return
+        if self._cfg.tx_realtime_priority > 1:
+            # a normal-priority rx thread preempted while holding the GIL would stall the
+            # real-time tx thread (GIL priority inversion): run it just below tx
+            _make_realtime(self._cfg.tx_realtime_priority - 1)
+        while self._state is not DriverState.STOPPED:
             try:
                 message = self._bus.recv(_RECV_TIMEOUT_S)
             except (can.CanError, OSError, ValueError) as err:
-                with self._cond:
-                    self._counts["bus_errors"] += 1
+                self._rx_counts["bus_errors_rx"] += 1
                 _LOG.debug("receive failed: %s", err)
                 time.sleep(_RECV_TIMEOUT_S)  # a dead socket would otherwise spin
                 continue
-            if message is not None:
+            if message is None:
+                self._rx_rates.roll(time.perf_counter())  # rates fall to zero without traffic
+            else:
                 self._handle(message)
 
     def _handle(self, message: can.Message) -> None:
         now = time.perf_counter()
-        with self._cond:
-            self._counts["rx"] += 1
-            if message.is_error_frame:
-                self._counts["error_frames"] += 1
-                return
-            ident = message.arbitration_id
-            if message.is_extended_id or message.is_remote_frame or ident not in self._known_ids:
-                self._counts["unknown"] += 1
-                return
-            try:
-                decoded = codec.decode(ident, bytes(message.data))
-            except codec.CodecError:
-                self._counts["short"] += 1
-                return
-            self._rx_rates.add(ident, now)
+        counts = self._rx_counts
+        counts["rx"] += 1
+        if message.is_error_frame:
+            counts["error_frames"] += 1
+            return
+        ident = message.arbitration_id
+        if message.is_extended_id or message.is_remote_frame or ident not in self._known_ids:
+            counts["unknown"] += 1
+            return
+        try:
+            decoded = codec.decode(ident, bytes(message.data))  # pure: outside the lock
+        except codec.CodecError:
+            counts["short"] += 1
+            return
+        self._rx_rates.add(ident, now)
+        with self._lock:
             self._apply(decoded, now, message.timestamp)
 
     def _apply(self, msg, now: float, stamp: float) -> None:

@@ -221,4 +221,4 @@ def test_realtime_priority_that_is_not_permitted_warns_and_runs(make_bus, monkey
     with FakeBase(make_bus(), FakeBaseConfig()), \
             BaseDriver(make_bus(), DriverConfig(tx_realtime_priority=20)) as driver:
         wait_for(lambda: driver.state is DriverState.RUNNING)
-    assert "cannot give the 0x111 thread real-time priority 20" in caplog.text
+    assert "thread real-time priority 20" in caplog.text and "real-time priority 19" in caplog.text
