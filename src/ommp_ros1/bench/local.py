@@ -7,7 +7,8 @@ for every solver). Their predicted trajectories are exact and always in the
 NLP (R is set beyond the scene, so the K-slot NLP is solved every time); the
 ego's own plant is the simulator's. Each solve is warm-started from the
 previous one, as in the node. Per solver and K it prints the solve time
-median / p95 / max [ms] over all solves, the success rate (converged, every
+median / p95 / max [ms] over all solves (CPU time of the solving thread, so
+that other work on a shared machine does not count; wall-clock alongside), the success rate (converged, every
 hard constraint kept, within the time limit), the smallest planned distance
 to any neighbour [m] (d0 = 0.65 m), the smallest executed distance at 5 ms,
 and the median time of the rest of ``step`` (input preparation).
@@ -77,7 +78,7 @@ def _episode(config: LocalPlannerConfig, movers: List[dict], duration: float) ->
     state, now = np.zeros(5), 0.0
     h = config.horizon
     ticks = int(round(h.control_hz / h.solve_hz))
-    out: Dict[str, list] = {"solve": [], "rest": [], "ok": [], "planned": [], "executed": []}
+    out: Dict[str, list] = {"solve": [], "wall": [], "rest": [], "ok": [], "planned": [], "executed": []}
     for _ in range(int(round(duration * h.solve_hz))):
         times = now + h.step_s * np.arange(h.matching_points + 1)
         obstacles = [TrajectoryObstacle(f"n{i}", times, _position(m, times), config.model.robot_radius_m, 1e6)
@@ -85,7 +86,8 @@ def _episode(config: LocalPlannerConfig, movers: List[dict], duration: float) ->
         start = time.perf_counter()
         plan = planner.step(now, state, reference, obstacles)
         total = time.perf_counter() - start
-        out["solve"].append(plan.solve_time_s)
+        out["solve"].append(plan.extra.get("cpu_s", plan.solve_time_s))
+        out["wall"].append(plan.solve_time_s)
         out["rest"].append(total - plan.solve_time_s)
         out["ok"].append(plan.status == SOLVED)
         if plan.status == SOLVED and obstacles:
@@ -121,13 +123,15 @@ def _name(config: LocalPlannerConfig) -> str:
 
 def _figures(runs: List[Dict[str, list]]) -> dict:
     solve = np.array([v for r in runs for v in r["solve"]]) * 1e3
+    wall = np.array([v for r in runs for v in r["wall"]]) * 1e3
     planned = [v for r in runs for v in r["planned"]]
     executed = [v for r in runs for v in r["executed"]]
     return {"median_ms": float(np.median(solve)), "p95_ms": float(np.percentile(solve, 95)),
             "max_ms": float(np.max(solve)), "success": float(np.mean([v for r in runs for v in r["ok"]])),
             "min_distance_m": float(min(planned)) if planned else float("inf"),
             "_executed_m": float(min(executed)) if executed else float("inf"),
-            "_rest_ms": float(np.median([v for r in runs for v in r["rest"]]) * 1e3), "_solves": int(solve.size)}
+            "_rest_ms": float(np.median([v for r in runs for v in r["rest"]]) * 1e3), "_solves": int(solve.size),
+            "_wall_median_ms": float(np.median(wall)), "_wall_p95_ms": float(np.percentile(wall, 95))}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -140,8 +144,9 @@ def run(args: argparse.Namespace) -> int:
     print(f"shipped set-up ({_YAML.name if _YAML.exists() else 'defaults'}): {_name(base)}")
     print(f"N = {base.horizon.matching_points}, {args.episodes} episode(s) of {args.duration:.0f} s per K; "
           f"d0 = {2 * base.model.robot_radius_m + base.barrier.margin_m:.2f} m")
+    print("solve times are the solving thread's CPU time (the machine may be shared); wall-clock in brackets")
     print(f"{'solver':>12} {'K':>3} {'solves':>6} {'median':>8} {'p95':>8} {'max':>8} {'success':>8} "
-          f"{'planned':>8} {'executed':>8} {'rest':>6}")
+          f"{'planned':>8} {'executed':>8} {'rest':>6} {'(wall median / p95)':>20}")
     for k in args.counts:
         rng = np.random.default_rng(args.seed + 1000 * k)
         episodes = [_neighbours(rng, k, args.duration) for _ in range(args.episodes)]
@@ -152,7 +157,8 @@ def run(args: argparse.Namespace) -> int:
             results[name][str(k)] = fig
             print(f"{name:>12} {k:>3} {fig['_solves']:>6} {fig['median_ms']:>6.2f}ms {fig['p95_ms']:>6.2f}ms "
                   f"{fig['max_ms']:>6.1f}ms {fig['success'] * 100:>7.1f}% {fig['min_distance_m']:>7.3f}m "
-                  f"{fig['_executed_m']:>7.3f}m {fig['_rest_ms']:>4.1f}ms", flush=True)
+                  f"{fig['_executed_m']:>7.3f}m {fig['_rest_ms']:>4.1f}ms "
+                  f"({fig['_wall_median_ms']:>6.2f} / {fig['_wall_p95_ms']:>6.2f} ms)", flush=True)
     shipped = _name(base) if _name(base) in results else "fatrop"
     for k in args.counts:
         for name in results:

@@ -51,7 +51,6 @@ from .model import NU, NX, discrete_dynamics
 LOG = logging.getLogger(__name__)
 NXA = NX + 2  # augmented state: model state + previous position
 _FAR = 1.0e3  # distance of padding obstacles [m]
-_FORMULATION = ("nlp.py", "model.py", "cylinders.py")  # their text is part of the jit cache key
 _FEAS_TOL = 1e-5  # accepted constraint violation of a solution (m, m/s, rad)
 _OPT_FLAG = "-O1"  # -O2 compiles the K = 10 NLP in ~2 min on this machine for little gain
 
@@ -97,7 +96,7 @@ class NlpInput:
 
 @dataclass
 class NlpResult:
-    """Outcome of one solve: states (N+1, 5), controls (N, 2), success, status, CPU-wall time [s]."""
+    """Outcome of one solve: states (N+1, 5), controls (N, 2), success, status, wall and CPU time [s]."""
 
     states: np.ndarray
     controls: np.ndarray
@@ -105,6 +104,7 @@ class NlpResult:
     status: str
     solve_time_s: float
     iterations: int
+    cpu_time_s: float = 0.0  # this thread's CPU time: what the solve costs, whatever else runs
 
 
 def empty_input(config: LocalPlannerConfig, slots: int, sectors: int) -> NlpInput:
@@ -172,8 +172,9 @@ class LocalNlp:
         self.params = P
         self.equality = eq
         nlp = {"x": ca.vertcat(*w), "p": P.vector, "f": cost, "g": ca.vertcat(*g)}
-        self.solver = _make_solver(self.solver_name, nlp, eq, cfg, self._cache_key())
         self._constraints = ca.Function("g", [nlp["x"], nlp["p"]], [nlp["g"]])
+        key = self._cache_key(ca.Function("nlp", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]]).serialize())
+        self.solver = _make_solver(self.solver_name, nlp, eq, cfg, key)
         self._bounds(eq)
 
     def _distances(self, P: "_Params", k: int, p_a: ca.SX, p_b: ca.SX) -> ca.SX:
@@ -226,13 +227,13 @@ class LocalNlp:
             idx += self.slots + (2 * self.sectors + 1 if k >= 1 else 0)
         self._cbf_rows = np.array(rows, dtype=int).reshape(self.n, self.slots)
 
-    def _cache_key(self) -> str:
-        """Hash of everything the generated code depends on, the formulation's source included."""
-        here = Path(__file__).resolve().parent
-        source = "".join((here / name).read_text(encoding="utf-8") for name in _FORMULATION)
-        blob = json.dumps([asdict(self.config), self.slots, self.sectors, self.solver_name, ca.__version__,
-                           source], sort_keys=True, default=str)
-        return hashlib.sha1(blob.encode()).hexdigest()[:16]
+    def _cache_key(self, problem: str) -> str:
+        """Hash of everything the generated code depends on: the serialized problem itself
+        (so a changed formulation never loads stale code), the solver options and versions."""
+        blob = json.dumps([asdict(self.config), self.solver_name, ca.__version__, _OPT_FLAG,
+                           _solver_options(self.solver_name, self.equality, self.config)],
+                          sort_keys=True, default=str)
+        return hashlib.sha1((blob + problem).encode()).hexdigest()[:16]
 
     # ---- solving -------------------------------------------------------------------
     def solve(self, data: NlpInput, warm_states: np.ndarray, warm_controls: np.ndarray) -> NlpResult:
@@ -247,14 +248,14 @@ class LocalNlp:
         args = dict(x0=x0, p=self.params.pack(data), lbx=self.lbx, ubx=self.ubx, lbg=lbg, ubg=self.ubg0)
         if self.solver_name == "ipopt" and self._lam is not None:
             args.update(self._lam)
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.thread_time()
         try:
             sol = self.solver(**args)
         except RuntimeError as err:  # CasADi raises on evaluation errors (NaN)
             LOG.debug("solver %s raised: %s", self.solver_name, err)
             return NlpResult(warm_states, warm_controls, False, f"error: {err}",
-                             time.perf_counter() - start, 0)
-        elapsed = time.perf_counter() - start
+                             time.perf_counter() - start, 0, time.thread_time() - cpu)
+        elapsed, cpu = time.perf_counter() - start, time.thread_time() - cpu
         stats = self.solver.stats()
         w = np.asarray(sol["x"]).ravel()
         # fatrop reports 1 when it stops at its acceptable tolerance; such a point is
@@ -265,7 +266,7 @@ class LocalNlp:
         if ok and self.solver_name == "ipopt":
             self._lam = {"lam_x0": sol["lam_x"], "lam_g0": sol["lam_g"]}
         states, controls = self._unpack(w)
-        return NlpResult(states, controls, ok, status, elapsed, int(stats.get("iter_count", 0)))
+        return NlpResult(states, controls, ok, status, elapsed, int(stats.get("iter_count", 0)), cpu)
 
     def violation(self, w: np.ndarray, p: np.ndarray, lbg: np.ndarray) -> float:
         """Largest violation of any constraint (dynamics gaps in state units, inequalities, bounds)."""

@@ -212,13 +212,14 @@ class LocalPlanner:
         cfg = self.config
         names = [cfg.solver.name] + ([cfg.solver.fallback] if cfg.solver.fallback else [])
         nlps = [self.solver(count, name) for name in dict.fromkeys(names)]  # built before timing
-        start, result, used = time.perf_counter(), None, names[0]
+        start, result, used, cpu = time.perf_counter(), None, names[0], 0.0
         for nlp in nlps:
             result, used = nlp.solve(data, warm_x, warm_u), nlp.solver_name
+            cpu += result.cpu_time_s
             if result.success and self._violation(data, result) <= _TOL:
                 break
             result.success = False
-        result.solve_time_s = time.perf_counter() - start
+        result.solve_time_s, result.cpu_time_s = time.perf_counter() - start, cpu
         return result, used
 
     def _violation(self, data: NlpInput, result: NlpResult) -> float:
@@ -243,7 +244,8 @@ class LocalPlanner:
         if result.success and not late:
             times = now + cfg.horizon.step_s * np.arange(cfg.horizon.matching_points + 1)
             return LocalPlan(times, result.states, result.controls, SOLVED, result.solve_time_s, name,
-                             weight=weight, extra={"status": result.status})
+                             weight=weight, extra={"status": result.status, "cpu_s": result.cpu_time_s,
+                                                   "iterations": result.iterations})
         why = f"solve late ({result.solve_time_s * 1e3:.0f} ms)" if result.success else \
             f"solve failed ({name}: {result.status})"
         LOG.warning("%s: %s, falling back", self.robot_id, why)
@@ -252,4 +254,5 @@ class LocalPlanner:
         else:
             plan = fallback_plan(self.last_solved, now, state, cfg, why)
         return LocalPlan(plan.times, plan.states, plan.controls, plan.status, result.solve_time_s,
-                         name, why, weight=weight)
+                         name, why, weight=weight, extra={"status": result.status, "cpu_s": result.cpu_time_s,
+                                                          "iterations": result.iterations})
