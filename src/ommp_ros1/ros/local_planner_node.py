@@ -39,6 +39,9 @@ from .local_planner_conv import (moving_obstacles, names, odom_to_state, path_ah
                                  plan_to_msg, trajectory_to_obstacle)
 
 
+_GOAL_TOL_M = 0.1  # ARRIVED: this close to the path's end [m], and at rest
+
+
 class LocalPlannerNode:
     """Wiring of one robot's LocalPlanner (see module doc)."""
 
@@ -165,13 +168,14 @@ class LocalPlannerNode:
         self.stopped_reason = ""
         self.source.set_plan(plan)
         self.pub_traj.publish(plan_to_msg(plan, self.robot_id, self.config.model.robot_radius_m, self.frame_id))
-        self.publish_state(state, plan.weight, plan.replan, self.status_of(plan, state), plan.reason)
+        self.publish_state(state, plan.weight, plan.replan, self.status_of(plan, state, reference), plan.reason)
         if plan.replan and path is not None and self.replan_sent_for != path.revision:
             self.replan_sent_for = path.revision
             self.request_replan(state, [o.id for o in others])
 
-    def status_of(self, plan, state) -> int:
-        if plan.weight < 0.1 and np.max(np.abs(state[2:4])) < 0.05:
+    def status_of(self, plan, state, reference) -> int:
+        at_goal = float(np.hypot(*(state[:2] - reference.end))) < _GOAL_TOL_M
+        if at_goal and np.max(np.abs(state[2:4])) < 0.05:
             return RobotState.ARRIVED
         if plan.status != "solved":
             return RobotState.STOPPED
