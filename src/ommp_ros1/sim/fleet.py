@@ -14,9 +14,10 @@ in command periods (5 ms at 200 Hz); every solve period (50 ms at 20 Hz):
    as over ROS; a raised replan flag becomes a request to the global planner.
 
 Between solves, each robot's ``WheelCommandSource`` gives the 200 Hz wheel
-commands and its ``Plant`` follows them within the wheel limits. Nothing
-depends on wall-clock time except the solve-time figures, so a run repeats
-exactly (up to the NLP solver's own determinism).
+commands and its ``Plant`` follows them within the wheel limits. The simulator
+itself uses no wall clock, but the local planner does: a solve slower than its
+0.2 s limit (or stopped by Ipopt's wall-time limit) is replaced by the fallback,
+so on a loaded machine two runs of the same seed can differ in those periods.
 
 Arrived robots park and are published as fixed obstacles that everyone goes
 around. ``--priority id`` replaces the paper's weights by a fixed order by
