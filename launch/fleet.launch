@@ -18,6 +18,7 @@
   <arg name="can_port" default="29536" doc="TCP port of the loopback bus on 127.0.0.1"/>
   <arg name="can_bus" default="true" doc="start the loopback bus (false: share another fleet's on can_port)"/>
   <arg name="local_planner" default="true" doc="false: robots without local planners (wiring tests)"/>
+  <arg name="local_planner_config" default="$(find ommp_ros1)/config/local_planner.yaml"/>
   <arg name="rviz" default="false"/>
   <arg name="viz" default="true" doc="publish fleet_markers"/>
   <arg name="record" default="" doc="bag file to record the fleet's topics to ('' = none)"/>
@@ -43,7 +44,7 @@
     <param if="$(eval sim and can_bus)" name="can_port" value="$(arg can_port)"/>
     <rosparam param="robot_args" subst_value="true">
       {sim: $(arg sim), model: $(arg model), can_port: $(arg can_port), output: $(arg output),
-       local_planner: $(arg local_planner)}
+       local_planner: $(arg local_planner), local_planner_config: $(arg local_planner_config)}
     </rosparam>
   </node>
 

@@ -9,6 +9,7 @@
   <arg name="y" default="0.0"/>
   <arg name="yaw" default="0.0" doc="[rad]"/>
   <arg name="sim" default="false" doc="true: a fake base on the loopback bus instead of a real one"/>
+  <arg name="robot_radius" default="0.35" doc="disc radius [m] (the robots file's)"/>
   <arg name="model" default="scout_mini" doc="a key of config/base_models.yaml (scout_mini, tracer, ...)"/>
   <!-- the bus on a real robot -->
   <arg name="can_interface" default="socketcan" doc="python-can interface"/>
@@ -29,8 +30,8 @@
     <node if="$(arg local_planner)" pkg="ommp_ros1" type="local_planner" name="local_planner"
           output="$(arg output)">
       <rosparam command="load" file="$(arg local_planner_config)" ns="local_planner"/>
+      <param name="local_planner/model/robot_radius_m" value="$(arg robot_radius)"/>
       <rosparam param="initial_pose" subst_value="true">[$(arg x), $(arg y), $(arg yaw)]</rosparam>
-      <param name="frame_prefix" value="$(arg id)"/>
     </node>
 
     <node pkg="ommp_ros1" type="base_driver" name="base_driver" output="$(arg output)">

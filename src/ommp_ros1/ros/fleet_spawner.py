@@ -21,6 +21,9 @@ Parameters:
     ~spawn_robots (bool, true): false on a lab host whose robots run robot.launch
         themselves (then only the global planner, the recording and the watch run here).
     ~can_port (int, 0): when not 0, also start the loopback CAN bus (can_bus) on this port.
+    ~precompile (bool, true): build (or find in the cache) the local planners' compiled NLP
+        once, before the robots start, instead of every robot compiling it at once;
+        ~local_planner_config (str): their YAML (default config/local_planner.yaml).
     ~record (str, ""): a bag file to record the fleet's topics to (RECORDED_TOPICS).
 Publishes:
     /diagnostics (diagnostic_msgs/DiagnosticArray): one status per robot, 1 Hz.
@@ -43,7 +46,7 @@ import roslaunch.rlutil
 import rospy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-from ..errors import ScenarioError
+from ..errors import OmmpError, ScenarioError
 from ..geometry import Pose2D
 from ..scenario import (RobotSpec, load_named, load_robots, load_scenario, robots_to_yaml,
                         shipped_paths)
@@ -234,6 +237,28 @@ def _check_started(parent, watch: "FleetWatch") -> None:
                                             f"{node.package}/{node.type} (see the launch log)")
 
 
+def precompile(config_path: str, radius: float) -> float:
+    """Fill the local planners' jit cache for the robots' configuration; returns the time [s].
+
+    The configuration is robot.launch's: the YAML with the fleet's robot radius.
+    """
+    import time
+
+    import numpy as np
+
+    from ..config import from_dict, load_yaml
+    from ..gridmap import GridMap
+    from ..local_planner import LocalPlanner, LocalPlannerConfig
+    data = load_yaml(config_path) or {}
+    data.setdefault("model", {})["robot_radius_m"] = radius
+    config = from_dict(LocalPlannerConfig, data, config_path)
+    start = time.perf_counter()
+    # A tiny map: the compiled code depends on having map constraints, not on the map.
+    tiny = GridMap(np.zeros((4, 4), dtype=np.int8), 1.0, source="<fleet_spawner precompile>")
+    LocalPlanner(config, tiny, "fleet_spawner").prepare()
+    return time.perf_counter() - start
+
+
 def _map_file() -> str:
     """The fleet's map file (from ~map or the shipped ~scenario), or '' (then the map topic)."""
     path = rospy.get_param("~map", "") or ""
@@ -276,10 +301,22 @@ def main() -> None:
     ids = [r.id for r in robots]
     watch = FleetWatch(ids, namespace)
     xml = [robot_launch_xml(r, namespace, launch_file,
-                            {"sim_channel": can_channel(namespace, r.id), **extra}) for r in robots]
+                            {"sim_channel": can_channel(namespace, r.id), "robot_radius": radius,
+                             **extra}) for r in robots]
     if not rospy.get_param("~spawn_robots", True):
         xml = []  # a lab host: each robot runs robot.launch on its own computer
     xml = _fleet_nodes(robots, radius, namespace, ids) + xml
+    if rospy.get_param("~precompile", True) and extra.get("local_planner", True):
+        config_path = extra.get("local_planner_config") or str(Path(launch_file).parents[1] / "config"
+                                                               / "local_planner.yaml")
+        rospy.loginfo("fleet_spawner: preparing the local planners' NLP (%s; compiled once, cached)",
+                      config_path)
+        try:
+            rospy.loginfo("fleet_spawner: local planners ready in %.1f s", precompile(config_path, radius))
+        except OmmpError as err:
+            rospy.logerr("fleet_spawner: cannot prepare the local planners (%s); each robot will try", err)
+        if rospy.is_shutdown():
+            return
     uuid = roslaunch.rlutil.get_or_generate_uuid(None, False)
     roslaunch.configure_logging(uuid)
     # Short stop timeouts, so the fleet launch's own SIGINT timeout (15 s) is never reached.

@@ -128,9 +128,10 @@ def comm_marker(cfg: VizConfig, index: int, state, colour: ColorRGBA, stamp: ros
 
 
 def path_marker(cfg: VizConfig, index: int, path, colour: ColorRGBA, stamp: rospy.Time) -> Marker:
-    """A nav_msgs/Path as a thin line on the floor."""
+    """A nav_msgs/Path as a thin line on the floor, in a lighter shade of the robot's colour."""
     marker = _marker(cfg, "path", index, Marker.LINE_STRIP, stamp,
-                     ColorRGBA(r=colour.r, g=colour.g, b=colour.b, a=0.6))
+                     ColorRGBA(r=0.5 + 0.5 * colour.r, g=0.5 + 0.5 * colour.g, b=0.5 + 0.5 * colour.b,
+                               a=0.8))
     marker.scale.x = cfg.line_width_m / 2.0
     marker.points = [Point(x=p.pose.position.x, y=p.pose.position.y, z=0.005) for p in path.poses]
     return marker
