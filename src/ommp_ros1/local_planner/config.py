@@ -130,8 +130,8 @@ class SolverConfig:
 
     name: str = "fatrop"
     fallback: str = "ipopt"  # "" for none
-    # Compile the NLP to C once (~1 min per slot bucket) and cache the library; about
-    # 2-3x faster solves. Off by default so tests and simulators never wait for a
+    # Compile the primary solver's NLP to C once (~1 min per slot bucket) and cache the
+    # library; about 2-3x faster solves (the fallback is not compiled). Off by default so tests and simulators never wait for a
     # compiler; config/local_planner.yaml (the nodes') turns it on.
     jit: bool = False
     cache_dir: str = ""  # "" = $XDG_CACHE_HOME/ommp_ros1 or ~/.cache/ommp_ros1

@@ -344,7 +344,7 @@ def _solver_options(name: str, equality: list, config: LocalPlannerConfig) -> di
 
 def _make_solver(name: str, nlp: dict, equality: list, config: LocalPlannerConfig, key: str):
     opts = _solver_options(name, equality, config)
-    if not config.solver.jit:
+    if not config.solver.jit or name != config.solver.name:  # the rarely used fallback is not compiled
         return ca.nlpsol(f"local_{name}", name, nlp, opts)
     library = _compiled(name, nlp, opts, key, config)
     opts.pop("expand")
