@@ -261,6 +261,11 @@ def augmented_search(grid: GridSearch, start: Cell, goal: Cell, cfg: AgsConfig,
     longest = (1.0 + cfg.max_detour) * octile_length(first)
     turns = [turning_points(first)]
     for _ in range(2, cfg.order + 1):
+        if len(paths) > 1 and paths[-1] is paths[-2]:
+            # the previous order kept its predecessor: no new turning points, so the
+            # same penalties would give the same outcome again
+            paths.append(paths[-1])
+            continue
         points = np.concatenate(turns)
         path = None
         if len(points):  # a straight line has nothing to bend away from
