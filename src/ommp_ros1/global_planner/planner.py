@@ -78,6 +78,30 @@ def _xy(pose: PoseLike) -> Tuple[float, float]:
     return x, y
 
 
+def _join(curve, head: Optional[Tuple[float, float]], tail: Optional[Tuple[float, float]],
+          spacing: float) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The curve's xy, yaw, curvature and s, with straight segments from ``head`` and
+    to ``tail`` [m] added (each sampled at <= ``spacing`` [m], curvature 0)."""
+    if head is None and tail is None:
+        return curve.xy, curve.yaw, curve.curvature, curve.s
+
+    def segment(a, b, drop_first: bool) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        a, b = np.asarray(a, float), np.asarray(b, float)
+        n = max(int(math.ceil(np.linalg.norm(b - a) / spacing)) + 1, 2)
+        xy = np.linspace(a, b, n)
+        xy = xy[1:] if drop_first else xy[:-1]  # the shared point belongs to the curve
+        return xy, np.full(len(xy), math.atan2(b[1] - a[1], b[0] - a[0])), np.zeros(len(xy))
+
+    parts = [(curve.xy, curve.yaw, curve.curvature)]
+    if head is not None:
+        parts.insert(0, segment(head, curve.xy[0], drop_first=False))
+    if tail is not None:
+        parts.append(segment(curve.xy[-1], tail, drop_first=True))
+    xy = np.vstack([p[0] for p in parts])
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))])
+    return xy, np.concatenate([p[1] for p in parts]), np.concatenate([p[2] for p in parts]), s
+
+
 class GlobalPlanner:
     """Plans collision-free, smooth global paths on one map.
 
@@ -119,6 +143,45 @@ class GlobalPlanner:
                        f"{self.inflation_m:.3f} m)", robot=robot, cell=(row, col))
         return row, col
 
+    def end_cell(self, robot: str, what: str, pose: PoseLike) -> Tuple[Tuple[int, int], bool]:
+        """The cell a start or goal is searched from, and whether it had to be moved.
+
+        A pose whose own cell is blocked only by the configuration space's half-cell
+        margin, while the robot's disc there is clear, is joined by a straight,
+        disc-clear segment to the nearest free cell (a robot that drifted a few
+        centimetres towards a wall can still be planned from where it stands).
+
+        Raises:
+            OutsideMap, StartOccupied, GoalOccupied: as ``cell_of``, when no such cell exists.
+        """
+        try:
+            return self.cell_of(robot, what, pose), False
+        except (StartOccupied, GoalOccupied):
+            cell = self._snap(_xy(pose))
+            if cell is None:
+                raise
+            return cell, True
+
+    def _snap(self, xy: Tuple[float, float]) -> Optional[Tuple[int, int]]:
+        """Nearest free cell joined to ``xy`` by a segment keeping the disc clear, if any."""
+        radius = self.config.robot_radius_m + self.config.safety_margin_m
+        limit = radius + self.map.resolution
+        if self.map.clearance_at(xy[0], xy[1], limit) < radius:
+            return None  # the disc itself collides
+        row, col = (int(v) for v in self.map.world_to_cell(*xy))
+        reach = int(math.ceil(self.inflation_m / self.map.resolution)) + 1
+        r0, c0 = max(row - reach, 0), max(col - reach, 0)
+        rows, cols = np.nonzero(self.free[r0:row + reach + 1, c0:col + reach + 1])
+        cx, cy = self.map.cell_to_world(rows + r0, cols + c0)
+        order = np.argsort(np.hypot(cx - xy[0], cy - xy[1]))
+        step = 0.25 * self.map.resolution
+        for k in order[:16]:
+            n = int(math.ceil(math.hypot(cx[k] - xy[0], cy[k] - xy[1]) / step)) + 1
+            seg = np.linspace(xy, (cx[k], cy[k]), n)
+            if all(self.map.clearance_at(float(px), float(py), limit) >= radius for px, py in seg):
+                return int(rows[k] + r0), int(cols[k] + c0)
+        return None
+
     def plan(self, robot: str, start: PoseLike, goal: PoseLike) -> GlobalPath:
         """Plan one robot with AGS and fit its curve.
 
@@ -143,8 +206,8 @@ class GlobalPlanner:
             The errors of ``plan``; in ``closed`` mode NoPathFound when the regions
             cut the robot off its goal.
         """
-        start_cell = self.cell_of(robot, "start", position)
-        goal_cell = self.cell_of(robot, "goal", goal)
+        start_cell = self.end_cell(robot, "start", position)[0]
+        goal_cell = self.end_cell(robot, "goal", goal)[0]
         cfg = self.config.replan
         if region_radius_m is not None:
             if not (math.isfinite(region_radius_m) and region_radius_m >= 0):
@@ -182,8 +245,8 @@ class GlobalPlanner:
     def _plan(self, robot: str, start: PoseLike, goal: PoseLike,
               cost: Optional[np.ndarray]) -> GlobalPath:
         t0 = time.perf_counter()
-        start_cell = self.cell_of(robot, "start", start)
-        goal_cell = self.cell_of(robot, "goal", goal)
+        start_cell, start_moved = self.end_cell(robot, "start", start)
+        goal_cell, goal_moved = self.end_cell(robot, "goal", goal)
         if not self.grid.connected(start_cell, goal_cell):
             raise NoPathFound(f"robot {robot}: goal cell {goal_cell} cannot be reached from start "
                               f"cell {start_cell}", robot=robot, cell=goal_cell)
@@ -192,17 +255,26 @@ class GlobalPlanner:
             raise NoPathFound(f"robot {robot}: no path from start cell {start_cell} to goal cell "
                               f"{goal_cell} avoiding the given regions", robot=robot, cell=goal_cell)
         t1 = time.perf_counter()
+        # the curve runs between the exact poses, or between the cells a moved pose
+        # was joined to (the joining segments are added afterwards)
+        first = self._centre(start_cell) if start_moved else _xy(start)
+        last = self._centre(goal_cell) if goal_moved else _xy(goal)
         polyline = orders[-1].copy()
-        polyline[0], polyline[-1] = _xy(start), _xy(goal)
+        polyline[0], polyline[-1] = first, last
         if len(polyline) == 1:
-            polyline = np.array([_xy(start), _xy(goal)])
+            polyline = np.array([first, last])
         keys = key_indices(paths[-1], self.config.fit.key_tolerance_cells) if len(paths[-1]) > 1 else [0, 1]
         curve = fit_path(polyline, keys, self.checker, self.config.fit,
                          self.config.fit.check_step_cells * self.map.resolution, robot)
+        xy, yaw, curvature, s = _join(curve, _xy(start) if start_moved else None,
+                                      _xy(goal) if goal_moved else None, self.config.fit.sample_spacing_m)
         t2 = time.perf_counter()
-        return GlobalPath(robot=robot, xy=curve.xy, yaw=curve.yaw, curvature=curve.curvature,
-                          s=curve.s, weight=curve.length_m - curve.s, orders=orders,
-                          ags_s=t1 - t0, fit_s=t2 - t1, fit_rounds=curve.rounds)
+        return GlobalPath(robot=robot, xy=xy, yaw=yaw, curvature=curvature, s=s, weight=s[-1] - s,
+                          orders=orders, ags_s=t1 - t0, fit_s=t2 - t1, fit_rounds=curve.rounds)
+
+    def _centre(self, cell: Tuple[int, int]) -> Tuple[float, float]:
+        x, y = self.map.cell_to_world(cell[0], cell[1])
+        return float(x), float(y)
 
     def _search(self, start: Tuple[int, int], goal: Tuple[int, int], cost: Optional[np.ndarray]):
         """AGS on the coarse grid where both ends' blocks allow it, else on the full grid.

@@ -60,13 +60,12 @@ def test_bad_order_is_a_config_error(tmp_path, capsys):
     assert "order must be >= 1" in capsys.readouterr().err
 
 
-def test_start_too_close_for_the_configuration_space_is_named(tmp_path, capsys):
-    """0.37 m from the wall passes the scenario check (0.35 m) but not the planner's
-    configuration space (radius + half a cell diagonal = 0.42 m at 0.1 m cells)."""
-    robots = write_robots(tmp_path, [("near", (0.47, 2.0, 0.0), (7.2, 2.0, 0.0)),
-                                     ("fine", (0.8, 0.8, 0.0), (7.2, 3.2, 0.0))])
+def test_start_inside_the_margin_is_planned_from_where_it_stands(tmp_path, capsys):
+    """0.37 m from the wall: the disc is clear, but the cell is inside the configuration
+    space's half-cell margin; the path joins it to the nearest free cell."""
+    robots = write_robots(tmp_path, [("near", (0.47, 2.0, 0.0), (7.2, 2.0, 0.0))])
     out = tmp_path / "p.json"
-    assert main(["plan", "--map", str(_room(tmp_path)), "--robots", str(robots), "--out", str(out)]) == 2
-    err = capsys.readouterr().err
-    assert "robot near: start (0.470, 2.000) m, cell (20, 4), is in collision" in err
-    assert [r["id"] for r in json.loads(out.read_text())["robots"]] == ["fine"]
+    assert main(["plan", "--map", str(_room(tmp_path)), "--robots", str(robots), "--out", str(out)]) == 0
+    path = np.array(json.loads(out.read_text())["robots"][0]["path"])
+    assert np.allclose(path[0], (0.47, 2.0), atol=1e-4) and np.allclose(path[-1], (7.2, 2.0), atol=1e-4)
+    assert np.linalg.norm(np.diff(path, axis=0), axis=1).max() <= 0.05 + 1e-4

@@ -114,3 +114,22 @@ def test_fleet_rejects_duplicate_ids():
 def test_start_equal_goal_gives_a_point_path():
     path = _planner("island").plan("r", (1.0, 1.0), (1.0, 1.0))
     assert np.allclose(path.xy, (1.0, 1.0), atol=1e-6) and path.length_m < 1e-6
+
+
+@pytest.mark.parametrize("start, goal, moved", [((0.42, 3.0), (9.0, 3.0), "start"),
+                                                ((1.0, 3.0), (9.59, 3.0), "goal")])
+def test_poses_inside_the_margin_are_joined_by_a_safe_segment(start, goal, moved):
+    """0.37 m / 0.36 m from the wall: the disc is clear, the cell is not."""
+    planner = _planner("island")
+    with pytest.raises((StartOccupied, GoalOccupied)):
+        planner.cell_of("m", moved, start if moved == "start" else goal)
+    path = planner.plan("m", start, goal)
+    assert np.allclose(path.xy[0], start) and np.allclose(path.xy[-1], goal)
+    assert np.linalg.norm(np.diff(path.xy, axis=0), axis=1).max() <= 0.05
+    assert disc_clear(planner.map, path.xy, RADIUS) >= RADIUS
+    assert np.allclose(path.weight, path.s[-1] - path.s) and len(path.yaw) == len(path.xy)
+
+
+def test_a_disc_that_really_touches_the_wall_is_still_start_occupied():
+    with pytest.raises(StartOccupied, match=r"robot t: start \(0\.340, 3\.000\) m"):
+        _planner("island").plan("t", (0.34, 3.0), (9.0, 3.0))
