@@ -128,10 +128,14 @@ def _figures(runs: List[Dict[str, list]]) -> dict:
     executed = [v for r in runs for v in r["executed"]]
     return {"median_ms": float(np.median(solve)), "p95_ms": float(np.percentile(solve, 95)),
             "max_ms": float(np.max(solve)), "success": float(np.mean([v for r in runs for v in r["ok"]])),
-            "min_distance_m": float(min(planned)) if planned else float("inf"),
-            "_executed_m": float(min(executed)) if executed else float("inf"),
+            "min_distance_m": float(min(planned)) if planned else None,  # None: no neighbour (K = 0)
+            "_executed_m": float(min(executed)) if executed else None,
             "_rest_ms": float(np.median([v for r in runs for v in r["rest"]]) * 1e3), "_solves": int(solve.size),
             "_wall_median_ms": float(np.median(wall)), "_wall_p95_ms": float(np.percentile(wall, 95))}
+
+
+def _m(value) -> str:
+    return f"{'-':>8}" if value is None else f"{value:>7.3f}m"
 
 
 def run(args: argparse.Namespace) -> int:
@@ -156,8 +160,8 @@ def run(args: argparse.Namespace) -> int:
             fig = _figures([_episode(cfg_k, movers, args.duration) for movers in episodes])
             results[name][str(k)] = fig
             print(f"{name:>12} {k:>3} {fig['_solves']:>6} {fig['median_ms']:>6.2f}ms {fig['p95_ms']:>6.2f}ms "
-                  f"{fig['max_ms']:>6.1f}ms {fig['success'] * 100:>7.1f}% {fig['min_distance_m']:>7.3f}m "
-                  f"{fig['_executed_m']:>7.3f}m {fig['_rest_ms']:>4.1f}ms "
+                  f"{fig['max_ms']:>6.1f}ms {fig['success'] * 100:>7.1f}% {_m(fig['min_distance_m'])} "
+                  f"{_m(fig['_executed_m'])} {fig['_rest_ms']:>4.1f}ms "
                   f"({fig['_wall_median_ms']:>6.2f} / {fig['_wall_p95_ms']:>6.2f} ms)", flush=True)
     shipped = _name(base) if _name(base) in results else "fatrop"
     for k in args.counts:

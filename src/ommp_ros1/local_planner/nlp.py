@@ -1,17 +1,21 @@
 """The local NLP (paper Section IV, Eq. a-f), built once in CasADi and reused.
 
 Decision variables, stage by stage (the order fatrop needs):
-``X_0, U_0, X_1, U_1, ..., X_N`` with ``X = [x, y, v_r, v_l, theta, x_prev, y_prev]``
-(the model state plus the previous matching point's position, which lets the
-CBF of interval k-1 be written on stage k alone) and ``U = [a_r, a_l]``.
+``X_0, U_0, X_1, U_1, ..., X_N`` with ``X = [x, y, v_r, v_l, theta]`` and
+``U = [a_r, a_l]``; ``X_{k+1}`` inside stage k's constraints is ``F(X_k, U_k)``,
+so every constraint is written on one stage's (X_k, U_k).
 
 Constraints of stage k, in this order:
   1. dynamics gap ``X_{k+1} - F(X_k, U_k) = 0`` (RK4 multiple shooting, Eq. b);
   2. stage 0 only: initial state ``X_0 = [q0, p0]`` (Eq. c);
   3. for each obstacle slot j, the oblique-cylinder CBF (Eq. f)
-     ``B_j(k) - (1 - gamma) B_j(k-1) >= 0`` with ``B = segment distance - d0``
-     over interval [k, k+1] (``B_j(-1)`` is a parameter, the current distance);
-     slots that are soft, absent or beyond R_l get a lower bound of -inf;
+     ``Bmin_j(k) - (1 - gamma) B_j(k) >= 0``: ``B_j(k)`` is the margin (distance
+     - d0) at matching point k (a parameter at k = 0, the current distance),
+     ``Bmin_j(k)`` the smallest margin over [t_k, t_{k+1}], the distance to the
+     relative-motion segment. Since ``B_j(k+1) >= Bmin_j(k)``, this implies the
+     paper's ``B(k+1) - B(k) + gamma B(k) >= 0`` at the matching points and
+     keeps the margin >= 0 *between* them as well (Fig. 2c). Slots that are
+     soft, absent or beyond R_l get a lower bound of -inf;
   4. k >= 1: static half-planes ``n . p_k >= b`` from the map (sets k-1 and k,
      so the chord p_{k-1} -> p_k stays in the half-planes of its end points),
      then the goal line ``t . p_k <= b`` (no overshoot past the path's end).
@@ -49,7 +53,7 @@ from .cylinders import segment_distance_sx
 from .model import NU, NX, discrete_dynamics
 
 LOG = logging.getLogger(__name__)
-NXA = NX + 2  # augmented state: model state + previous position
+NXA = NX  # the decision state per stage (the model state; time is implicit)
 _FAR = 1.0e3  # distance of padding obstacles [m]
 _FEAS_TOL = 1e-5  # accepted constraint violation of a solution (m, m/s, rad)
 _OPT_FLAG = "-O1"  # -O2 compiles the K = 10 NLP in ~2 min on this machine for little gain
@@ -146,14 +150,14 @@ class LocalNlp:
         for k in range(n):
             w += [xs[k], us[k]]
             nxt = F(xs[k][:NX], us[k])
-            g.append(xs[k + 1] - ca.vertcat(nxt, xs[k][:2]))
+            g.append(xs[k + 1] - nxt)
             eq += [True] * NXA
             if k == 0:
-                g.append(xs[0] - ca.vertcat(P.q0, P.q0[:2]))
+                g.append(xs[0] - P.q0)
                 eq += [True] * NXA
             dist = self._distances(P, k, xs[k][:2], nxt[:2])
             if k_slots:
-                prev = P.b_prev if k == 0 else self._distances(P, k - 1, xs[k][5:7], xs[k][:2]) - P.d0
+                prev = P.b_prev if k == 0 else self._point_distances(P, k, xs[k][:2]) - P.d0
                 g.append(dist - P.d0 - P.decay * prev)
                 eq += [False] * k_slots
                 soft = ca.fmax(P.d0 + cfg.barrier.soft_extra_m - dist, 0.0)
@@ -182,6 +186,10 @@ class LocalNlp:
         return ca.vertcat(*[segment_distance_sx(p_a - P.obs(j, k), p_b - P.obs(j, k + 1))
                             for j in range(self.slots)])
 
+    def _point_distances(self, P: "_Params", k: int, p: ca.SX) -> ca.SX:
+        """Distances (K,) from matching point k to every slot's position at that instant."""
+        return ca.vertcat(*[ca.sqrt(ca.sumsqr(p - P.obs(j, k)) + 1e-12) for j in range(self.slots)])
+
     def _planes(self, P: "_Params", k: int, p: ca.SX) -> ca.SX:
         """Static half-planes (sets k-1 and k), then the goal line, all >= 0."""
         rows = [P.plane(kk, i) for kk in (k - 1, k) for i in range(self.sectors)]
@@ -209,8 +217,8 @@ class LocalNlp:
     def _bounds(self, eq: list) -> None:
         lim = self.config.limits
         vmin = -lim.wheel_speed_mps if lim.allow_reverse else 0.0
-        xl = [-ca.inf, -ca.inf, vmin, vmin, -ca.inf, -ca.inf, -ca.inf]
-        xu = [ca.inf, ca.inf, lim.wheel_speed_mps, lim.wheel_speed_mps, ca.inf, ca.inf, ca.inf]
+        xl = [-ca.inf, -ca.inf, vmin, vmin, -ca.inf]
+        xu = [ca.inf, ca.inf, lim.wheel_speed_mps, lim.wheel_speed_mps, ca.inf]
         ul, uu = [-lim.wheel_accel_mps2] * NU, [lim.wheel_accel_mps2] * NU
         self.lbx = np.array((xl + ul) * self.n + xl)
         self.ubx = np.array((xu + uu) * self.n + xu)
@@ -275,9 +283,7 @@ class LocalNlp:
         return max(worst, float(np.max(self.lbx - w, initial=0.0)), float(np.max(w - self.ubx, initial=0.0)))
 
     def _pack(self, states: np.ndarray, controls: np.ndarray) -> np.ndarray:
-        prev = np.vstack([states[:1, :2], states[:-1, :2]])
-        aug = np.hstack([states, prev])
-        parts = [np.concatenate([aug[k], controls[k]]) for k in range(self.n)] + [aug[self.n]]
+        parts = [np.concatenate([states[k], controls[k]]) for k in range(self.n)] + [states[self.n]]
         return np.concatenate(parts)
 
     def _unpack(self, w: np.ndarray):
