@@ -19,15 +19,17 @@ Quirks of the python-can client that shape the server:
   counted, never answered;
 * there is no own-message echo, as on socketcand.
 
-A client that stops reading has frames dropped once its send buffer holds
-``MAX_BUFFERED_BYTES`` (like a full CAN controller queue), so one stuck node
-cannot stall the others. Run it with ``python -m ommp_ros1.can.broker``.
+A client that stops reading has frames dropped once its queue (a
+``KERNEL_SEND_BUFFER`` socket buffer, then ``MAX_BUFFERED_BYTES`` in the broker)
+is full, like a full CAN controller queue, so one stuck node cannot stall the
+others or grow the broker without bound. Run it with ``python -m ommp_ros1.can.broker``.
 """
 from __future__ import annotations
 
 import argparse
 import asyncio
 import logging
+import socket
 import threading
 import time
 from collections import Counter
@@ -39,6 +41,7 @@ HOST = "127.0.0.1"  # never anything else: the virtual bus must not leave the ma
 DEFAULT_PORT = 29536  # socketcand's port
 RAWMODE_SETTLE_S = 0.05
 MAX_BUFFERED_BYTES = 256 * 1024
+KERNEL_SEND_BUFFER = 64 * 1024
 _MAX_TOKEN = 512
 
 
@@ -54,6 +57,9 @@ class _Client(asyncio.Protocol):
 
     def connection_made(self, transport) -> None:  # noqa: D102 (asyncio API)
         self.transport = transport
+        sock = transport.get_extra_info("socket")
+        if sock is not None:  # a small kernel queue, so that a stuck reader reaches the drop policy
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, KERNEL_SEND_BUFFER)
         self._broker.connected.add(self)
         transport.write(b"< hi >")
 

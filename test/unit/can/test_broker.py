@@ -88,3 +88,35 @@ def test_two_processes_talk_through_a_broker_process():
             receiver.shutdown()
         server.terminate()
         server.wait(5)
+
+
+def test_a_client_that_stops_reading_loses_frames_and_stalls_no_one(broker, monkeypatch):
+    import socket
+    from ommp_ros1.can import broker as broker_module
+    monkeypatch.setattr(broker_module, "MAX_BUFFERED_BYTES", 16 * 1024)
+    stuck = socket.socket()
+    stuck.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+    stuck.connect((HOST, broker.port))
+    stuck.recv(16)
+    stuck.sendall(b"< open r0 >")
+    stuck.recv(16)
+    stuck.sendall(b"< rawmode >")
+    stuck.recv(16)  # and never reads again
+    sender, receiver = open_bus(broker.bus_params("r0")), open_bus(broker.bus_params("r0"))
+    try:
+        time.sleep(0.1)
+        got = []
+        for i in range(6000):  # ~270 kB of frames, far beyond the stuck client's queue
+            sender.send(frame(0x111, i.to_bytes(2, "big")))
+            while True:
+                msg = receiver.recv(0)
+                if msg is None:
+                    break
+                got.append(msg)
+        got += collect(receiver, 0.5)
+        assert [int.from_bytes(m.data, "big") for m in got] == list(range(6000))  # the reader lost none
+        assert broker.broker.stats["dropped"] > 0  # the stuck one lost frames instead of growing
+    finally:
+        sender.shutdown()
+        receiver.shutdown()
+        stuck.close()
