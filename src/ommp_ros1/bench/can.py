@@ -16,7 +16,9 @@ after a warm-up:
 
 The fake-base process also counts the 0x111 that arrived: ``rx Hz`` within the
 window, and ``rx+1s`` including what it read up to 1 s after the window (a
-starved fake-base process lags; frames lost on the bus lower both). ``--json FILE`` writes ``rate_hz``,
+starved fake-base process lags; frames lost on the bus lower both). ``--rt-priority N`` gives each driver's 0x111 thread SCHED_FIFO priority N (the
+production setting where the robot permits it); ``--no-phase-lock`` shows what
+the plain 200 Hz grid does to latency. ``--json FILE`` writes ``rate_hz``,
 ``jitter_p99_ms``, ``latency_p99_ms`` and ``cpu_per_driver`` (% of one core),
 each a list with one value per driver.
 """
