@@ -53,10 +53,10 @@ from . import frames as fr
 from .config import DriverConfig
 from ..geometry import Pose2D
 from .odometry import Odometry
+from .status import DriverStatus, RateMeter
 
 _LOG = logging.getLogger(__name__)
 _RECV_TIMEOUT_S = 0.05
-_RATE_WINDOW_S = 1.0
 
 
 class DriverState(enum.Enum):
@@ -106,50 +106,6 @@ class OdometryReading:
     stamp: float
 
 
-@dataclass(frozen=True)
-class DriverStatus:
-    """A snapshot for diagnostics.
-
-    ``control_mode``/``vehicle_state``/``battery_voltage`` are None until the
-    first 0x211; ``rates_hz`` maps frame ids to rates over the last second
-    (0x111 is what was sent); ``counts`` holds the cumulative counters
-    (rx, tx, unknown, short, error_frames, bus_errors, rejected_commands,
-    enable_requests, feedback_faults, odometer_resets).
-    """
-
-    state: str
-    control_mode: Optional[int]
-    vehicle_state: Optional[int]
-    battery_voltage: Optional[float]
-    error_code: int
-    error_words: Tuple[str, ...]
-    cmd_timed_out: bool
-    feedback_age_s: Optional[float]
-    rates_hz: Dict[int, float]
-    counts: Dict[str, int]
-    motors: Dict[int, Dict[str, float]]
-
-
-class _RateMeter:
-    """Events per key over the last completed window."""
-
-    def __init__(self, now: float) -> None:
-        self._start = now
-        self._counts: collections.Counter = collections.Counter()
-        self.rates: Dict[int, float] = {}
-
-    def add(self, key: int, now: float) -> None:
-        self._counts[key] += 1
-        self.roll(now)
-
-    def roll(self, now: float) -> None:
-        span = now - self._start
-        if span >= _RATE_WINDOW_S:
-            self.rates = {k: n / span for k, n in sorted(self._counts.items())}
-            self._counts.clear()
-            self._start = now
-
-
 class BaseDriver:
     """Drives one base over ``bus``; see the module docstring.
 
@@ -191,8 +147,8 @@ class BaseDriver:
         self._tx_counts = dict.fromkeys(("tx", "bus_errors_tx", "enable_requests", "feedback_faults"), 0)
         self._rx_counts = dict.fromkeys(("rx", "unknown", "short", "error_frames", "bus_errors_rx"), 0)
         self._rejected = 0
-        self._rx_rates = _RateMeter(now)
-        self._tx_rates = _RateMeter(now)
+        self._rx_rates = RateMeter(now)
+        self._tx_rates = RateMeter(now)
         self._known_ids = frozenset(codec.known_ids())
         samples = config.timing_samples or 1
         self.latencies_s: Deque[float] = collections.deque(maxlen=samples)
@@ -476,9 +432,14 @@ class BaseDriver:
     def _on_motion_state(self, msg: fr.MotionState, now: float, stamp: float) -> None:
         wall = stamp if stamp > 0 else time.time()
         if self._last_motion is not None and self._cfg.odometry_source == "motion_state":
-            # the base's own feedback period; capped so a gap is not bridged blindly
-            dt = min(now - self._last_motion, self._cfg.feedback_timeout_s)
-            self._odom.add_twist(msg.linear, msg.angular, dt)
+            # The frames' own timestamps (kernel, broker or sender) give the interval, so
+            # frames that our thread reads late and bunched still integrate right; the
+            # arrival times are the fallback. Capped, so a gap is not bridged blindly.
+            previous = self._last_motion_stamp or 0.0
+            dt = wall - previous if stamp > 0 and previous > 0 and wall > previous else now - self._last_motion
+            dt = min(dt, self._cfg.feedback_timeout_s)
+            # trapezoid: the speed ramps between two reports
+            self._odom.add_twist(0.5 * (msg.linear + self._twist[0]), 0.5 * (msg.angular + self._twist[1]), dt)
         self._last_motion = now
         self._last_motion_stamp = wall
         self._twist = (msg.linear, msg.angular)

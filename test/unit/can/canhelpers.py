@@ -73,6 +73,18 @@ def collect(bus: can.BusABC, seconds: float) -> List[can.Message]:
             frames.append(msg)
 
 
+def collect_until(bus: can.BusABC, count: int, timeout: float) -> List[can.Message]:
+    """Frames ``bus`` receives until ``count`` arrived or ``timeout`` seconds passed
+    (generous timeouts keep tests correct on a loaded machine without slowing them)."""
+    frames: List[can.Message] = []
+    end = time.monotonic() + timeout
+    while len(frames) < count and time.monotonic() < end:
+        msg = bus.recv(0.1)
+        if msg is not None:
+            frames.append(msg)
+    return frames
+
+
 def wait_for(predicate: Callable[[], bool], timeout: float = 2.0, what: str = "condition") -> None:
     """Poll ``predicate`` until true; fail the test after ``timeout`` seconds."""
     end = time.monotonic() + timeout

@@ -9,7 +9,7 @@ import time
 import can
 import pytest
 
-from canhelpers import collect, no_leaks  # noqa: F401 (autouse fixture)
+from canhelpers import collect, collect_until, no_leaks  # noqa: F401 (autouse fixture)
 from ommp_ros1.can.broker import HOST, BrokerThread
 from ommp_ros1.can.bus import open_bus
 from test_bus import free_port
@@ -80,8 +80,8 @@ def test_two_processes_talk_through_a_broker_process():
         receiver = open_bus({"interface": "socketcand", "channel": "r7", "host": HOST, "port": port},
                             timeout_s=10.0)
         sender = subprocess.Popen([sys.executable, "-c", SENDER, str(port)], env=env)
-        got = collect(receiver, 2.0)
-        assert sender.wait(10) == 0
+        got = collect_until(receiver, 200, timeout=30.0)
+        assert sender.wait(30) == 0
         assert [int.from_bytes(m.data, "big") for m in got] == list(range(200))  # none lost, in order
     finally:
         if receiver is not None:
@@ -113,7 +113,7 @@ def test_a_client_that_stops_reading_loses_frames_and_stalls_no_one(broker, monk
                 if msg is None:
                     break
                 got.append(msg)
-        got += collect(receiver, 0.5)
+        got += collect_until(receiver, 6000 - len(got), timeout=10.0)
         assert [int.from_bytes(m.data, "big") for m in got] == list(range(6000))  # the reader lost none
         assert broker.broker.stats["dropped"] > 0  # the stuck one lost frames instead of growing
     finally:
