@@ -8,8 +8,9 @@ NLP (R is set beyond the scene, so the K-slot NLP is solved every time); the
 ego's own plant is the simulator's. Each solve is warm-started from the
 previous one, as in the node. Per solver and K it prints the solve time
 median / p95 / max [ms] over all solves (CPU time of the solving thread, so
-that other work on a shared machine does not count; wall-clock alongside), the success rate (converged, every
-hard constraint kept, within the time limit), the smallest planned distance
+that other work on a shared machine does not count; wall-clock alongside, with
+the number of solves later than the 0.2 s limit), the success rate (converged
+and every constraint kept; the wall-clock limit is lifted for the run), the smallest planned distance
 to any neighbour [m] (d0 = 0.65 m), the smallest executed distance at 5 ms,
 and the median time of the rest of ``step`` (input preparation).
 
@@ -131,7 +132,8 @@ def _figures(runs: List[Dict[str, list]]) -> dict:
             "min_distance_m": float(min(planned)) if planned else None,  # None: no neighbour (K = 0)
             "_executed_m": float(min(executed)) if executed else None,
             "_rest_ms": float(np.median([v for r in runs for v in r["rest"]]) * 1e3), "_solves": int(solve.size),
-            "_wall_median_ms": float(np.median(wall)), "_wall_p95_ms": float(np.percentile(wall, 95))}
+            "_wall_median_ms": float(np.median(wall)), "_wall_p95_ms": float(np.percentile(wall, 95)),
+            "_late": int(np.sum(wall > LocalPlannerConfig().horizon.solve_time_limit_s * 1e3))}
 
 
 def _m(value) -> str:
@@ -150,19 +152,22 @@ def run(args: argparse.Namespace) -> int:
           f"d0 = {2 * base.model.robot_radius_m + base.barrier.margin_m:.2f} m")
     print("solve times are the solving thread's CPU time (the machine may be shared); wall-clock in brackets")
     print(f"{'solver':>12} {'K':>3} {'solves':>6} {'median':>8} {'p95':>8} {'max':>8} {'success':>8} "
-          f"{'planned':>8} {'executed':>8} {'rest':>6} {'(wall median / p95)':>20}")
+          f"{'planned':>8} {'executed':>8} {'rest':>6} {'(wall median / p95, late)':>26}")
     for k in args.counts:
         rng = np.random.default_rng(args.seed + 1000 * k)
         episodes = [_neighbours(rng, k, args.duration) for _ in range(args.episodes)]
         for name, cfg in setups.items():
             bar = dataclasses.replace(cfg.barrier, radius_m=1e3, max_obstacles=max(k, 0), slot_buckets=(k,))
-            cfg_k = dataclasses.replace(cfg, barrier=bar)
+            # No wall-clock limit here: on a shared machine other work would turn good
+            # solves into "late" ones; lateness against 0.2 s is counted on its own.
+            hor = dataclasses.replace(cfg.horizon, solve_time_limit_s=1e3)
+            cfg_k = dataclasses.replace(cfg, barrier=bar, horizon=hor)
             fig = _figures([_episode(cfg_k, movers, args.duration) for movers in episodes])
             results[name][str(k)] = fig
             print(f"{name:>12} {k:>3} {fig['_solves']:>6} {fig['median_ms']:>6.2f}ms {fig['p95_ms']:>6.2f}ms "
                   f"{fig['max_ms']:>6.1f}ms {fig['success'] * 100:>7.1f}% {_m(fig['min_distance_m'])} "
                   f"{_m(fig['_executed_m'])} {fig['_rest_ms']:>4.1f}ms "
-                  f"({fig['_wall_median_ms']:>6.2f} / {fig['_wall_p95_ms']:>6.2f} ms)", flush=True)
+                  f"({fig['_wall_median_ms']:>6.2f} / {fig['_wall_p95_ms']:>6.2f} ms, {fig['_late']})", flush=True)
     shipped = _name(base) if _name(base) in results else "fatrop"
     for k in args.counts:
         for name in results:

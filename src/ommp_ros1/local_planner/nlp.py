@@ -26,8 +26,8 @@ getting on sooner costs less; near the path's end the distance to it), soft
 terminal position (and terminal speed
 when the goal is the path's end), lateral error to
 the reference path (high weight: slow down rather than leave the path), control
-effort, and the penalty Omega_j * max(0, d0_j + extra - distance)^2 for
-neighbours between R_l and R.
+effort, and the penalty Omega_j * max(0, d0_j + extra - distance)^2 at the
+matching points for neighbours between R_l and R.
 
 Use :class:`LocalNlp`: fill an :class:`NlpInput`, call ``solve`` with a warm start.
 """
@@ -155,13 +155,15 @@ class LocalNlp:
             if k == 0:
                 g.append(xs[0] - P.q0)
                 eq += [True] * NXA
-            dist = self._distances(P, k, xs[k][:2], nxt[:2])
             if k_slots:
-                prev = P.b_prev if k == 0 else self._point_distances(P, k, xs[k][:2]) - P.d0
+                dist = self._distances(P, k, xs[k][:2], nxt[:2])
+                here = self._point_distances(P, k, xs[k][:2]) if k >= 1 else None
+                prev = P.b_prev if k == 0 else here - P.d0
                 g.append(dist - P.d0 - P.decay * prev)
                 eq += [False] * k_slots
-                soft = ca.fmax(P.d0 + cfg.barrier.soft_extra_m - dist, 0.0)
-                cost += ca.dot(P.omega, soft * soft)
+                if k >= 1:  # Omega on the matching points: a soft shaping term, the hard CBF covers the rest
+                    soft = ca.fmax(P.d0 + cfg.barrier.soft_extra_m - here, 0.0)
+                    cost += ca.dot(P.omega, soft * soft)
             if k >= 1:
                 g.append(self._planes(P, k, xs[k][:2]))
                 eq += [False] * (2 * s_sec + 1)
