@@ -54,6 +54,7 @@ stop_fleet() {
   kill -INT "$launch"; wait "$launch" || true
 }
 trap stop_fleet EXIT
+for _ in $(seq 100); do rostopic list >/dev/null 2>&1 && break; sleep 0.2; done  # the master is up
 
 shot=""
 if [ "$rviz" = 1 ] && [ "$gui" = false ]; then
@@ -68,10 +69,10 @@ def seen(msg):
     if msg.status == RobotState.MOVING:
         moving.add(msg.robot_id)
 subs = [rospy.Subscriber(f"{rid}/state", RobotState, seen) for rid in ids]
-while not rospy.is_shutdown() and len(moving) < len(ids):
+while not rospy.is_shutdown() and len(moving) < max(1, len(ids) // 2):
     rospy.sleep(0.5)
 EOF
-    sleep 3; bash scripts/screenshot.sh --out "$out/rviz.png" --wait 10 ) > "$out/screenshot.log" 2>&1 &
+    sleep 5; bash scripts/screenshot.sh --out "$out/rviz.png" --wait 25 ) > "$out/screenshot.log" 2>&1 &
   shot=$!
 fi
 
