@@ -14,10 +14,12 @@ What is read, per robot ``<ns><id>/`` of one fleet namespace ``<ns>``:
 ``<ns>map`` gives the map when no scenario is named. Time 0 is the first
 ``weighted_path`` of the fleet (when paths exist), as in the simulator.
 A bag carries no solver timings or fallbacks, so ``solve_ms`` is all null and
-``fallbacks`` is null.
+``fallbacks`` is null. The base drivers' ``/diagnostics`` frame rates (e.g. the
+0x111 command stream) go to ``bus_rates.json``: per robot, the median of each rate.
 """
 from __future__ import annotations
 
+import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -121,6 +123,7 @@ class RobotTrack:
     arrived_t: Optional[float] = None
     paths: List[Tuple[float, int, bool, np.ndarray]] = field(default_factory=list)  # t, rev, replanned, xy
     radius: Optional[float] = None
+    rates: Dict[str, List[float]] = field(default_factory=dict)  # driver diagnostics rate_0x... [Hz]
 
 
 @dataclass
@@ -163,6 +166,26 @@ def _take(track: RobotTrack, kind: str, t: float, msg) -> None:
         track.radius = float(msg.radius)
 
 
+def _take_rates(tracks: Dict[str, RobotTrack], msg) -> None:
+    """The frame rates a base driver reports (status ``<id> base_driver``, keys ``rate_0x...``)."""
+    for status in msg.status:
+        rid = status.name[:-len(" base_driver")] if status.name.endswith(" base_driver") else ""
+        if rid not in tracks:
+            continue
+        for kv in status.values:
+            if kv.key.startswith("rate_0x"):
+                try:
+                    tracks[rid].rates.setdefault(kv.key, []).append(float(kv.value))
+                except ValueError:
+                    continue
+
+
+def bus_rates(data: BagData) -> Dict[str, Dict[str, float]]:
+    """Per robot, the median of every frame rate its driver reported [Hz] (e.g. rate_0x111_hz)."""
+    return {t.id: {k: round(float(np.median(v)), 2) for k, v in sorted(t.rates.items())}
+            for t in data.robots if t.rates}
+
+
 def read_bag(bag: str | Path, ns: Optional[str] = None) -> BagData:
     """Read one fleet's tracks from ``bag``.
 
@@ -183,12 +206,16 @@ def read_bag(bag: str | Path, ns: Optional[str] = None) -> BagData:
                 wanted[conn.id] = (tracks[rid], kind)
             elif conn.topic == ns + "map" and conn.msgtype == "nav_msgs/msg/OccupancyGrid":
                 wanted[conn.id] = (None, "map")
+            elif conn.topic == "/diagnostics" and conn.msgtype == "diagnostic_msgs/msg/DiagnosticArray":
+                wanted[conn.id] = (None, "diagnostics")
         conns = [c for c in reader.connections if c.id in wanted]
         for conn, stamp, raw in reader.messages(connections=conns):
             msg = store.deserialize_ros1(raw, conn.msgtype)
             track, kind = wanted[conn.id]
             if kind == "map":
                 grid = _grid(msg, f"{bag}:{conn.topic}")
+            elif kind == "diagnostics":
+                _take_rates(tracks, msg)
             else:
                 _take(track, kind, stamp * 1e-9, msg)
         start, end = reader.start_time * 1e-9, reader.end_time * 1e-9
@@ -327,7 +354,8 @@ def write_report(bag: str | Path, out_dir: str | Path, ns: Optional[str] = None,
     """
     wall = time.perf_counter()
     out = prepare(out_dir)
-    run = build_run(read_bag(bag, ns), scenario)
+    data = read_bag(bag, ns)
+    run = build_run(data, scenario)
     writer = TrajectoryWriter(out / "trajectories.csv", [r.id for r in run.robots])
     try:
         for t, states in zip(run.sample_times, run.samples):
@@ -340,5 +368,9 @@ def write_report(bag: str | Path, out_dir: str | Path, ns: Optional[str] = None,
     if plots:
         from .sim.plots import write_all
         write_all(run, out)
+    rates = bus_rates(data)
+    with open(out / "bus_rates.json", "w", encoding="utf-8") as stream:
+        json.dump(rates, stream, indent=2)
+    summary["bus_rates"] = rates
     summary["report_s"] = round(time.perf_counter() - wall, 3)
     return summary

@@ -59,6 +59,15 @@ def _trajectory(t, rid, radius):
                                               radius=radius, points=[])
 
 
+def _diagnostics(t, name, rate):
+    dm = "diagnostic_msgs/msg/"
+    values = [T[dm + "KeyValue"](key="rate_0x111_hz", value=f"{rate:.1f}"),
+              T[dm + "KeyValue"](key="state", value="running")]
+    status = T[dm + "DiagnosticStatus"](level=b"\x00"[0], name=name, message="", hardware_id="",
+                                        values=values)
+    return T[dm + "DiagnosticArray"](header=_header(t), status=[status])
+
+
 def write_bag(path: Path, ns: str = "/fa/", gap_m: float = 1.0, state_offset_m: float = 0.0,
               with_map: bool = True, t_start: float = 100.0) -> Path:
     """Two robots driving towards each other along y = 2 at 1 m/s from t_start + 1 s; they stop
@@ -75,6 +84,9 @@ def write_bag(path: Path, ns: str = "/fa/", gap_m: float = 1.0, state_offset_m: 
 
     if with_map:
         put(ns + "map", _grid(t_start), t_start)
+    for k, rate in enumerate((0.0, 199.0, 200.0, 201.0)):  # r0's driver; the first before it ran
+        put("/diagnostics", _diagnostics(t_start + k, "r0 base_driver", rate), t_start + k)
+    put("/diagnostics", _diagnostics(t_start, "elsewhere base_driver", 5.0), t_start)
     stop = 0.5 * (6.0 - gap_m)  # each robot's travel [m]: 2 -> 2+stop and 8 -> 8-stop
     put(ns + "r0/weighted_path", _path(t_start + 1.0, "r0", [(2.0, 2.0), (2.0 + stop, 2.0)], 1, False),
         t_start + 1.0)
@@ -145,6 +157,8 @@ def test_summary_has_the_simulators_keys_and_the_runs_figures(bag, tmp_path):
     assert summary["fallbacks"] is None
     assert summary["wall_s"] == pytest.approx(6.0, abs=0.01)
     assert summary["map"].endswith("run.bag:/fa/map")
+    rates = json.loads((tmp_path / "out" / "bus_rates.json").read_text())
+    assert rates == {"r0": {"rate_0x111_hz": pytest.approx(199.5)}}  # median; other fleets ignored
 
 
 def test_robots_closer_than_two_radii_are_a_collision(tmp_path):
@@ -168,6 +182,7 @@ def test_plots_and_cli(bag, tmp_path, capsys):
     assert status == 0
     printed = capsys.readouterr().out
     assert "1/2 robots arrived" in printed
+    assert "0x111 command stream (median per driver): 199.5 to 199.5 Hz" in printed
     for name in ("trajectories.png", "speeds.png", "separation.png", "solve_times.png", "animation.gif"):
         assert (tmp_path / "cli" / name).stat().st_size > 1000
 

@@ -28,6 +28,9 @@ def run(args: argparse.Namespace) -> int:
     arrived = sum(1 for r in summary["robots"] if r["reached"])
     print(json.dumps({k: summary[k] for k in ("scenario", "makespan_s", "sum_of_arrival_s",
                                               "min_separation_m", "collisions", "deadlock")}))
+    motion = [r["rate_0x111_hz"] for r in summary["bus_rates"].values() if "rate_0x111_hz" in r]
+    if motion:
+        print(f"0x111 command stream (median per driver): {min(motion):.1f} to {max(motion):.1f} Hz")
     print(f"{arrived}/{len(summary['robots'])} robots arrived; report in {args.out} "
           f"({summary['report_s']:.1f} s)")
     return 0
