@@ -156,3 +156,29 @@ def test_malformed_inputs_are_rejected(config):
     bad = TrajectoryObstacle("robot_2", np.array([0.0, 0.0]), np.zeros((2, 2)), 0.3, 5.0)
     with pytest.raises(InvalidState, match="obstacle robot_2: times must be strictly increasing"):
         planner.step(0.0, np.zeros(5), ReferencePath.from_arrays([[0, 0], [5, 0]]), [bad])
+
+
+def test_blocked_robot_raises_the_replan_flag(config):
+    """Algorithm 2: a robot that cannot make progress (a forklift parked in its corridor) asks for a new path."""
+    data = np.full((40, 120), 100, dtype=np.int8)  # 12 m x 4 m at 0.1 m
+    data[12:28, :] = 0  # a corridor y in [1.2, 2.8]
+    sim = FleetSim(config, GridMap(data, 0.1))
+    robot = sim.add("r0", [1, 2, 0, 0, 0], [[1, 2], [11, 2]])
+    times = np.array([0.0, 100.0])
+    sim.obstacles = [TrajectoryObstacle("forklift", times, np.array([[5.0, 2.0], [5.0, 2.0]]), 0.5)]
+    sim.run(8.0)
+    flags = [p.replan for p in robot.plans]
+    assert not flags[0] and flags[-1]
+    assert robot.planner.trigger.reason.startswith("no progress")
+    gap = np.hypot(robot.trace[:, 1] - 5.0, robot.trace[:, 2] - 2.0)
+    assert np.min(gap) >= config.model.robot_radius_m + 0.5 + config.barrier.margin_m - 1e-3
+
+
+def test_common_set_with_a_higher_path_raises_the_replan_flag(config):
+    sim = FleetSim(config)
+    line = np.linspace(0.0, 1.0, 61)[:, None]
+    sim.add("high", [0, 0, 0, 0, 0], [0, 0] + line * [12, 0])  # sampled densely, as global paths are
+    low = sim.add("low", [5, -5, 0, 0, np.pi / 2], [5, -5] + line * [0, 8])
+    sim.run(3.0)
+    assert any(p.replan for p in low.plans)
+    assert "common set" in low.planner.trigger.reason
