@@ -117,7 +117,8 @@ class LocalPlanner:
     def _obstacles(self, now, state, weight, neighbours, obstacles) -> List[TrajectoryObstacle]:
         """Higher-priority neighbours and all moving obstacles inside R, nearest first, at most K."""
         bar = self.config.barrier
-        keep = [o for o in neighbours if self.priority.outranks(o.id, o.weight, weight)]
+        # A neighbour off a solved plan cannot get out of the way: it outranks everyone.
+        keep = [o for o in neighbours if self.priority.outranks(o.id, o.weight, weight) or not o.committed]
         keep += list(obstacles)
         now_dist = []
         for o in keep:
@@ -238,6 +239,22 @@ class LocalPlanner:
             worst = max(worst, float(data.goal_line[:2] @ p[k] - data.goal_line[2]))
         return worst
 
+    def _fallback_collides(self, plan: LocalPlan, data: NlpInput, count: int) -> bool:
+        """True if ``plan`` comes closer than d0 to a chosen obstacle while nearing it.
+
+        The stale plan was solved against where the obstacles were then; the
+        obstacles have moved since (a higher robot met head-on), so driving it
+        on blindly is what collides. A robot already inside d0 is only held to
+        not getting closer.
+        """
+        p = plan.states[:, :2]
+        for j in range(count):
+            rel = p - data.obs[j]
+            gap = segment_distance(rel[:-1], rel[1:])
+            if np.min(gap) < min(data.d0[j], float(np.hypot(*rel[0]))) - 1e-6:
+                return True
+        return False
+
     def _accept(self, now, state, data, chosen, result, name, weight) -> LocalPlan:
         cfg = self.config
         late = result.solve_time_s > cfg.horizon.solve_time_limit_s
@@ -249,10 +266,14 @@ class LocalPlanner:
         why = f"solve late ({result.solve_time_s * 1e3:.0f} ms)" if result.success else \
             f"solve failed ({name}: {result.status})"
         LOG.warning("%s: %s, falling back", self.robot_id, why)
-        if self.last_solved is None:
-            plan = braking_plan(now, state, cfg, why)
-        else:
+        plan = None
+        if self.last_solved is not None:
             plan = fallback_plan(self.last_solved, now, state, cfg, why)
+            if self._fallback_collides(plan, data, len(chosen)):
+                why += "; fallback would hit an obstacle, braking"
+                plan = None
+        if plan is None:
+            plan = braking_plan(now, state, cfg, why)
         return LocalPlan(plan.times, plan.states, plan.controls, plan.status, result.solve_time_s,
                          name, why, weight=weight, extra={"status": result.status, "cpu_s": result.cpu_time_s,
                                                           "iterations": result.iterations})

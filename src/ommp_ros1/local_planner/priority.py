@@ -13,6 +13,12 @@ see the same published weights, so they flip together). The first decision
 for a pair treats weights within the hysteresis as a tie, broken by id, so
 two robots that see each other's weights a period apart still agree. People, forklifts and other robots outside the fleet are always of
 higher priority.
+
+Beyond the paper: a fleet robot that is not on a solved plan (its solve failed
+and it drives the fallback or brakes, it stopped, its planner died) outranks
+everyone, on the trajectory it publishes. The paper's rule alone relies on the
+lower robot getting out of the way; one that cannot solve cannot, and the
+higher robot, ignoring it, drives into it.
 """
 from __future__ import annotations
 
@@ -37,6 +43,10 @@ class TrajectoryObstacle:
             outside the fleet, which are always higher priority.
         path_xy: (m, 2) the part of its global path it publishes over the
             horizon (for the replan trigger); None if unknown.
+        committed: True if it follows a freshly solved plan. A robot that does
+            not (its solve failed and it drives the fallback or brakes, it is
+            stopped, its planner died) cannot get out of anybody's way, so it
+            outranks everyone (``LocalPlanner`` keeps it whatever its weight).
     """
 
     id: str
@@ -45,6 +55,7 @@ class TrajectoryObstacle:
     radius_m: float
     weight: Optional[float] = None
     path_xy: Optional[np.ndarray] = None
+    committed: bool = True
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.radius_m) and self.radius_m >= 0):

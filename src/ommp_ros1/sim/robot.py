@@ -8,7 +8,7 @@ from typing import List, Optional
 import numpy as np
 
 from ..global_planner import GlobalPath
-from ..local_planner import LocalPlan, LocalPlanner, ReferencePath, TrajectoryObstacle, WheelCommandSource
+from ..local_planner import SOLVED, LocalPlan, LocalPlanner, ReferencePath, TrajectoryObstacle, WheelCommandSource
 from ..scenario import RobotSpec
 from .plant import Plant
 
@@ -95,10 +95,10 @@ class SimRobot:
         return TrajectoryObstacle(self.id, np.array([now, now + PARKED_HOLD_S]), xy, radius_m, None, None)
 
     def published(self, plan: LocalPlan, radius_m: float, speed_mps: float) -> TrajectoryObstacle:
-        """What this robot publishes after a solve: its plan, weight and path ahead."""
+        """What this robot publishes after a solve: its plan, weight, path ahead and whether it was solved."""
         s_now = self.reference.project(self.xy)[0][0]
         reach = s_now + 2 * speed_mps * (plan.end_time - plan.times[0])
         ahead = (self.reference.s >= s_now) & (self.reference.s <= reach)
         path = self.reference.xy[ahead]
         return TrajectoryObstacle(self.id, plan.times, plan.states[:, :2], radius_m, plan.weight,
-                                  path if len(path) else None)
+                                  path if len(path) else None, committed=plan.status == SOLVED)
