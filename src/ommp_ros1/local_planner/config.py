@@ -95,6 +95,7 @@ class BarrierConfig:
     c2: float = 1.0
     soft_extra_m: float = 0.5  # the penalty acts where distance < d0 + soft_extra_m
     priority_hysteresis_m: float = 1.0  # a pair's order flips only beyond this weight difference
+    off_plan_hold_s: float = 1.5  # a neighbour seen off a solved plan outranks everyone this long after [s]
     max_obstacles: int = 10  # K: slots in the NLP (nearest ones are kept)
     slot_buckets: Tuple[int, ...] = (0, 2, 5, 10)  # one solver per bucket, smallest that fits
 
@@ -103,7 +104,7 @@ class BarrierConfig:
             raise ValueError("barrier.gamma must lie in (0, 1]")
         if not 0 < self.hard_radius_m <= self.radius_m:
             raise ValueError("barrier.hard_radius_m (R_l) must be positive and <= radius_m (R)")
-        if self.margin_m < 0 or self.soft_extra_m < 0 or self.priority_hysteresis_m < 0:
+        if self.margin_m < 0 or self.soft_extra_m < 0 or self.priority_hysteresis_m < 0 or self.off_plan_hold_s < 0:
             raise ValueError("barrier margins must be >= 0")
         if any(b < 0 for b in self.slot_buckets) or max(self.slot_buckets, default=-1) != self.max_obstacles:
             raise ValueError("barrier.slot_buckets must be >= 0 and end with max_obstacles")

@@ -56,7 +56,8 @@ class LocalPlanner:
         self.static = StaticObstacles(gridmap, config) if gridmap is not None else None
         self.sectors = config.static.sectors if gridmap is not None else 0
         self.trigger = ReplanTrigger(config.trigger)
-        self.priority = PriorityMemory(robot_id, config.barrier.priority_hysteresis_m)
+        self.priority = PriorityMemory(robot_id, config.barrier.priority_hysteresis_m,
+                                       config.barrier.off_plan_hold_s)
         self.previous: Optional[LocalPlan] = None
         self.last_solved: Optional[LocalPlan] = None  # fallbacks derive from it, so they never compound
         self._solvers: Dict[tuple, LocalNlp] = {}
@@ -117,8 +118,10 @@ class LocalPlanner:
     def _obstacles(self, now, state, weight, neighbours, obstacles) -> List[TrajectoryObstacle]:
         """Higher-priority neighbours and all moving obstacles inside R, nearest first, at most K."""
         bar = self.config.barrier
-        # A neighbour off a solved plan cannot get out of the way: it outranks everyone.
-        keep = [o for o in neighbours if self.priority.outranks(o.id, o.weight, weight) or not o.committed]
+        # A neighbour off a solved plan cannot get out of the way: it outranks everyone
+        # (for a hold time after; both memories are updated every period).
+        keep = [o for o in neighbours if self.priority.off_plan(o.id, o.committed, now)
+                | self.priority.outranks(o.id, o.weight, weight)]
         keep += list(obstacles)
         now_dist = []
         for o in keep:

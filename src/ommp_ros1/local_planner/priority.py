@@ -18,7 +18,10 @@ Beyond the paper: a fleet robot that is not on a solved plan (its solve failed
 and it drives the fallback or brakes, it stopped, its planner died) outranks
 everyone, on the trajectory it publishes. The paper's rule alone relies on the
 lower robot getting out of the way; one that cannot solve cannot, and the
-higher robot, ignoring it, drives into it.
+higher robot, ignoring it, drives into it. It keeps outranking for a hold
+time after it was last seen off its plan: a robot in a conflict it cannot solve
+alternates solved and failed periods, and a higher robot that ignored it in
+every solved one would still drive into it.
 """
 from __future__ import annotations
 
@@ -92,11 +95,13 @@ class PriorityMemory:
     Args:
         my_id: this robot's id.
         hysteresis_m: how much larger [m] the other side's weight must become to flip.
+        off_plan_hold_s: how long [s] a neighbour last seen off a solved plan still outranks.
     """
 
-    def __init__(self, my_id: str, hysteresis_m: float) -> None:
-        self.my_id, self.hysteresis_m = my_id, hysteresis_m
+    def __init__(self, my_id: str, hysteresis_m: float, off_plan_hold_s: float = 0.0) -> None:
+        self.my_id, self.hysteresis_m, self.off_plan_hold_s = my_id, hysteresis_m, off_plan_hold_s
         self._order: dict = {}  # other id -> True if it outranks this robot
+        self._off_plan: dict = {}  # other id -> last time [s] it was seen off a solved plan
 
     def outranks(self, other_id: str, other_weight: Optional[float], my_weight: float) -> bool:
         """Like :func:`outranks`, but a known pair keeps its order within the hysteresis."""
@@ -108,6 +113,14 @@ class PriorityMemory:
         self._order[other_id] = known
         return known
 
+    def off_plan(self, other_id: str, committed: bool, now: float) -> bool:
+        """True if ``other`` is off a solved plan, or was within the hold before ``now`` [s]."""
+        if not committed:
+            self._off_plan[other_id] = now
+        last = self._off_plan.get(other_id)
+        return last is not None and now - last <= self.off_plan_hold_s + 1e-9
+
     def forget(self, other_id: str) -> None:
         """Drop a pair (the neighbour left the communication radius)."""
         self._order.pop(other_id, None)
+        self._off_plan.pop(other_id, None)

@@ -12,7 +12,7 @@ import numpy as np
 from ommp_ros1.local_planner.cylinders import segment_distance
 from ommp_ros1.local_planner.plan import BRAKING, FALLBACK, SOLVED
 from ommp_ros1.local_planner.planner import LocalPlanner
-from ommp_ros1.local_planner.priority import TrajectoryObstacle
+from ommp_ros1.local_planner.priority import PriorityMemory, TrajectoryObstacle
 from ommp_ros1.local_planner.reference import ReferencePath
 
 
@@ -73,3 +73,14 @@ def test_a_clear_fallback_is_kept(config, monkeypatch):
     far = TrajectoryObstacle("high", np.array([0.0, 3.0]), np.array([[4.5, 3.0], [-1.5, 3.0]]), 0.3, 30.0)
     plan = planner.step(0.1, state, path, [far])
     assert plan.status == FALLBACK
+
+
+def test_off_plan_outranks_for_the_hold_after_it_was_last_seen():
+    memory = PriorityMemory("high", 1.0, off_plan_hold_s=1.5)
+    assert not memory.off_plan("low", True, 0.0)  # never seen off its plan
+    assert memory.off_plan("low", False, 1.0)
+    assert memory.off_plan("low", True, 2.5)  # solved again, but within the hold
+    assert not memory.off_plan("low", True, 2.6)
+    memory.off_plan("low", False, 3.0)
+    memory.forget("low")
+    assert not memory.off_plan("low", True, 3.1)
