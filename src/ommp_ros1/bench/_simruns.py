@@ -7,7 +7,7 @@ import resource
 import statistics
 from dataclasses import replace
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Sequence
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 from ..scenario import Scenario
 from ..sim.config import SimConfig
@@ -25,13 +25,16 @@ def peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def run_case(scenario: Scenario, config: SimConfig, out_dir: Optional[Path] = None) -> Dict[str, Any]:
-    """Simulate once (no plots) with the shipped planner configurations (as the nodes).
+def run_case(scenario: Scenario, config: SimConfig, out_dir: Optional[Path] = None,
+             planners: Optional[Tuple[Any, Any]] = None) -> Dict[str, Any]:
+    """Simulate once (no plots) with the planners' configurations (default: the shipped ones).
 
+    Pass ``planners`` = ``shipped_configs()`` read once per benchmark, so every case of
+    one run uses the same parameters even if config/*.yaml changes meanwhile.
     Returns the summary's figures plus the extra ones of ``metrics.figures``.
     """
     from ..sim.run import shipped_configs, simulate
-    gcfg, lcfg = shipped_configs()
+    gcfg, lcfg = planners or shipped_configs()
     if out_dir is not None:
         result = simulate(scenario, config, out_dir, plots=False, global_config=gcfg, local_config=lcfg)
     else:

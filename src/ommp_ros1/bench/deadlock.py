@@ -22,7 +22,7 @@ from typing import Any, Dict, List
 
 from .. import scenario as scenarios
 from ..sim.config import SimConfig
-from ..sim.run import perturbed
+from ..sim.run import perturbed, shipped_configs
 from ._simruns import median, quiet, run_case, table, with_config, write_json
 
 HELP = "deadlock families (circle swap, single lane, junction) over seeds: arrival and deadlock rates"
@@ -49,13 +49,14 @@ def run(args: argparse.Namespace) -> int:
     quiet()
     if args.seeds < 1:
         raise SystemExit("--seeds must be >= 1")
+    planners = shipped_configs()  # once: every run of this benchmark uses the same parameters
     doc: Dict[str, Any] = {"families": {}}
     rows = []
     for family in args.families:
         doc["families"][family] = {}
         for rule in args.rules:
             config = with_config(SimConfig(), max_time_s=args.max_time, **RULES[rule])
-            runs = [_one(family, seed, config) for seed in range(args.seeds)]
+            runs = [_one(family, seed, config, planners) for seed in range(args.seeds)]
             entry = _rates(runs)
             doc["families"][family][rule] = entry
             rows.append({"family": family, "rule": rule, **{k: v for k, v in entry.items() if k != "seeds"}})
@@ -66,13 +67,14 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _one(family: str, seed: int, config: SimConfig) -> Dict[str, Any]:
+def _one(family: str, seed: int, config: SimConfig, planners) -> Dict[str, Any]:
     scenario = perturbed(scenarios.load_named(family), seed)
-    figures = run_case(scenario, config)
+    figures = run_case(scenario, config, planners=planners)
     return {"seed": seed, "arrived": figures["arrived"], "robots": figures["robots"],
             "makespan_s": figures["makespan_s"], "collisions": figures["collisions"],
             "deadlock": figures["deadlock"], "stop_reason": figures["stop_reason"],
-            "wall_s": figures["wall_s"], "min_separation_m": figures["min_separation_m"]}
+            "wall_s": figures["wall_s"], "min_separation_m": figures["min_separation_m"],
+            "obstacle_contacts": figures["obstacle_contacts"]}
 
 
 def _rates(runs: List[Dict[str, Any]]) -> Dict[str, Any]:

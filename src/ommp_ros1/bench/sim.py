@@ -61,6 +61,8 @@ def load_case(case: str, movingai_dir: str) -> scenarios.Scenario:
 def run(args: argparse.Namespace) -> int:
     """Run the cases and print the table."""
     quiet()
+    from ..sim.run import shipped_configs
+    planners = shipped_configs()  # once: every case of this run uses the same parameters
     base = with_config(SimConfig(), max_time_s=args.max_time)
     doc: Dict[str, Any] = {"cases": {}}
     rows = []
@@ -69,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
         entry: Dict[str, Any] = {}
         for priority in ("remaining", "id"):
             out = Path(args.out) / f"{case}-{priority}" if args.out else None
-            figures = run_case(scenario, with_config(base, priority=priority), out)
+            figures = run_case(scenario, with_config(base, priority=priority), out, planners)
             entry[priority] = figures
             rows.append(_row(case, priority, figures))
             print(table([rows[-1]], COLUMNS), flush=True)
