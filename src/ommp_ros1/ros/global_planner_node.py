@@ -10,12 +10,22 @@ Parameters:
     ~rebroadcast_rate (float, 1.0 Hz): how often every path is published again.
     ~neighbour_rate (float, 10.0 Hz): how often the neighbour sets are published.
     ~v_ref (float, 0.5 m/s): speed of the travel-time choice before a robot has moved.
+    ~state_timeout (float, 0.5 s): a robot whose ``state`` is older than this (its
+        local planner died) is published on ``unresponsive_robots``.
 Subscribes (per robot id): ``<id>/state`` (RobotState), ``<id>/goal`` (PoseStamped,
     so rviz's "2D Nav Goal" works through a remap), ``<id>/replan_request``
-    (ReplanRequest), ``<id>/local_trajectory`` (LocalTrajectory, for T_opti/S_pred).
+    (ReplanRequest), ``<id>/local_trajectory`` (LocalTrajectory, for T_opti/S_pred),
+    ``<id>/odom`` (nav_msgs/Odometry from the base driver; composed with the
+    robot's start pose, the static map -> <id>/odom, it locates a robot whose
+    planner died).
 Publishes (per robot id): ``<id>/global_path`` (nav_msgs/Path, latched),
     ``<id>/weighted_path`` (WeightedPath, latched), ``<id>/planner_status``
-    (PlannerStatus, latched), ``<id>/neighbours`` (NeighbourSet).
+    (PlannerStatus, latched), ``<id>/neighbours`` (NeighbourSet); and for the fleet
+    ``unresponsive_robots`` (MovingObstacleArray, with the neighbour sets): every
+    robot that once published ``state`` and stopped doing so, as a still disc at
+    its odometry pose. Its local planner no longer publishes a trajectory, so the
+    robots near it would otherwise see nothing, or only where it meant to go;
+    every local planner treats these as higher priority (never ignored).
 Planning runs in ``FleetService``'s worker thread, so state callbacks and the
 neighbour timer never wait for it. A robot that cannot be planned gets a status
 naming the robot and the cell, keeps its previous path (or none), and every
@@ -30,9 +40,9 @@ from typing import Dict, Optional, Tuple
 import numpy as np
 import rospy
 from geometry_msgs.msg import PoseStamped
-from nav_msgs.msg import OccupancyGrid, Path
-from ommp_ros1.msg import (LocalTrajectory, NeighbourSet, PlannerStatus, ReplanRequest,
-                           RobotState, WeightedPath)
+from nav_msgs.msg import OccupancyGrid, Odometry, Path
+from ommp_ros1.msg import (LocalTrajectory, MovingObstacle, MovingObstacleArray, NeighbourSet, PlannerStatus,
+                           ReplanRequest, RobotState, TrajectoryPoint, WeightedPath)
 
 from ..config import from_dict
 from ..errors import (FitError, GoalOccupied, NoPathFound, OmmpError, OutsideMap, PlannerError,
@@ -77,6 +87,13 @@ def status_code(outcome: Outcome) -> int:
     return PlannerStatus.NO_PATH if isinstance(outcome.error, PlannerError) else PlannerStatus.OK
 
 
+def odom_in_map(msg: Odometry, start: Tuple[float, float, float]) -> Tuple[float, float]:
+    """(x, y) [m] in the map frame of an odometry pose in ``<id>/odom`` (map -> odom = ``start``)."""
+    p = msg.pose.pose.position
+    c, s = np.cos(start[2]), np.sin(start[2])
+    return float(start[0] + c * p.x - s * p.y), float(start[1] + s * p.x + c * p.y)
+
+
 def grid_from_msg(msg: OccupancyGrid) -> GridMap:
     """A nav_msgs/OccupancyGrid as a GridMap (same row order)."""
     origin = msg_to_pose(msg.info.origin)
@@ -92,6 +109,12 @@ class GlobalPlannerNode:
         self.service = FleetService(GlobalPlanner(grid, config), robots, self._on_outcome,
                                     config.comm_radius_m, float(rospy.get_param("~v_ref", 0.5)))
         self.radius = config.comm_radius_m
+        self.robot_radius = config.robot_radius_m
+        self.state_timeout = float(rospy.get_param("~state_timeout", 0.5))
+        self._start = {str(r.id): (float(r.start.x), float(r.start.y), float(r.start.yaw)) for r in robots}
+        self._seen: Dict[str, Tuple[float, float, float]] = {}  # rid -> (receipt time [s], x, y) of its state
+        self._odom: Dict[str, Tuple[float, float]] = {}  # rid -> (x, y) in map from its driver's odometry
+        self.pub_unresponsive = rospy.Publisher("unresponsive_robots", MovingObstacleArray, queue_size=1)
         self._replanned: Dict[str, bool] = {}
         self._msgs: Dict[str, tuple] = {}
         self.pub: Dict[str, Dict[str, rospy.Publisher]] = {}
@@ -107,6 +130,8 @@ class GlobalPlannerNode:
             rospy.Subscriber(f"{rid}/replan_request", ReplanRequest, self._on_replan, rid, queue_size=2)
             rospy.Subscriber(f"{rid}/local_trajectory", LocalTrajectory, self._on_trajectory, rid,
                              queue_size=1)
+            if rid in self._start:
+                rospy.Subscriber(f"{rid}/odom", Odometry, self._on_odom, rid, queue_size=1)
         self.service.start()
         self.service.plan_all()
         rospy.Timer(rospy.Duration(1.0 / float(rospy.get_param("~neighbour_rate", 10.0))),
@@ -121,10 +146,14 @@ class GlobalPlannerNode:
     # -- callbacks (rospy threads) ---------------------------------------------
     def _on_state(self, msg: RobotState, rid: str) -> None:
         stamp = msg.header.stamp.to_sec() if not msg.header.stamp.is_zero() else rospy.get_time()
+        self._seen[rid] = (rospy.get_time(), float(msg.pose.x), float(msg.pose.y))
         try:
             self.service.update_state(rid, msg.pose.x, msg.pose.y, stamp)
         except ValueError as err:
             rospy.logwarn_throttle(5.0, f"global_planner: {err}; state ignored")
+
+    def _on_odom(self, msg: Odometry, rid: str) -> None:
+        self._odom[rid] = odom_in_map(msg, self._start[rid])
 
     def _on_goal(self, msg: PoseStamped, rid: str) -> None:
         if msg.header.frame_id and msg.header.frame_id.lstrip("/") != self.frame_id:
@@ -191,6 +220,20 @@ class GlobalPlannerNode:
                                distance=[d for _, d in near])
             msg.header.stamp, msg.header.frame_id = stamp, self.frame_id
             self.pub[rid]["neighbours"].publish(msg)
+        self._publish_unresponsive(stamp)
+
+    def _publish_unresponsive(self, stamp: rospy.Time) -> None:
+        """Robots whose ``state`` went stale, as still discs where their odometry says they are."""
+        out = MovingObstacleArray()
+        out.header.stamp, out.header.frame_id = stamp, self.frame_id
+        now = stamp.to_sec()
+        for rid, (seen, x, y) in sorted(self._seen.items()):
+            if now - seen <= self.state_timeout:
+                continue
+            x, y = self._odom.get(rid, (x, y))
+            points = [TrajectoryPoint(t=t, x=x, y=y) for t in (0.0, 1.0)]
+            out.obstacles.append(MovingObstacle(id=rid, radius=float(self.robot_radius), points=points))
+        self.pub_unresponsive.publish(out)
 
 
 def _load() -> Tuple[GridMap, list, float]:

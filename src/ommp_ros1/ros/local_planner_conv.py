@@ -7,7 +7,7 @@ from typing import List, Optional, Sequence, Tuple
 import numpy as np
 import rospy
 from nav_msgs.msg import Odometry
-from ommp_ros1.msg import (LocalTrajectory, MovingObstacleArray, TrajectoryPoint, WeightedPath)
+from ommp_ros1.msg import (LocalTrajectory, MovingObstacleArray, RobotState, TrajectoryPoint, WeightedPath)
 
 from ..errors import InvalidState
 from ..local_planner.plan import LocalPlan
@@ -49,6 +49,35 @@ def trajectory_to_obstacle(msg: LocalTrajectory, path_xy: Optional[np.ndarray]) 
     times = np.array([t0 + p.t for p in msg.points], dtype=float)
     xy = np.array([[p.x, p.y] for p in msg.points], dtype=float).reshape(-1, 2)
     return TrajectoryObstacle(msg.robot_id, times, xy, float(msg.radius), float(msg.weight), path_xy)
+
+
+_OFF_PLAN = (RobotState.STOPPED, RobotState.FAILED, RobotState.IDLE)
+_SOLVE_GAP_S = 0.2  # a trajectory this much older than the state is no longer being published [s]
+_STILL_S = 1.5  # a robot that stopped publishing trajectories is held still this long ahead [s]
+
+
+def neighbour_obstacle(traj: LocalTrajectory, path_xy: Optional[np.ndarray], state: Optional[tuple],
+                       now: float, timeout_s: float) -> TrajectoryObstacle:
+    """A neighbour's trajectory with whether it is on a solved plan (see local_planner_node's doc).
+
+    ``state`` is (receipt time [s], RobotState) or None (none received yet: taken
+    as committed, the paper's rule). A neighbour off its plan (state STOPPED,
+    FAILED or IDLE, or no state for ``timeout_s``) is not committed; if its last
+    trajectory is older than its state (it stopped publishing them, e.g. on stale
+    inputs), it is a still disc at the state's pose.
+    """
+    ob = trajectory_to_obstacle(traj, path_xy)
+    if state is None:
+        return ob
+    seen, msg = state
+    if now - seen <= timeout_s and msg.status not in _OFF_PLAN:
+        return ob
+    stamp = msg.header.stamp.to_sec()
+    if stamp - float(ob.times[0]) > _SOLVE_GAP_S:
+        xy = np.array([[msg.pose.x, msg.pose.y]] * 2, dtype=float)
+        return TrajectoryObstacle(ob.id, np.array([now, now + _STILL_S]), xy, ob.radius_m, ob.weight, None,
+                                  committed=False)
+    return TrajectoryObstacle(ob.id, ob.times, ob.xy, ob.radius_m, ob.weight, ob.path_xy, committed=False)
 
 
 def moving_obstacles(msg: MovingObstacleArray) -> List[TrajectoryObstacle]:

@@ -9,8 +9,14 @@ Parameters (private):
         odometry or global path -> controlled stop, state STOPPED with the reason.
 Subscribes: ``odom`` (nav_msgs/Odometry), ``weighted_path`` (WeightedPath),
     ``neighbours`` (NeighbourSet), for each neighbour ``../<id>/local_trajectory``
-    (LocalTrajectory) and ``../<id>/weighted_path``, ``../map`` (OccupancyGrid,
-    latched) and ``../moving_obstacles`` (MovingObstacleArray).
+    (LocalTrajectory), ``../<id>/weighted_path`` and ``../<id>/state`` (RobotState),
+    ``../map`` (OccupancyGrid, latched), ``../moving_obstacles`` and
+    ``../unresponsive_robots`` (MovingObstacleArray, the global planner's robots
+    whose planner died).
+Priority beyond the paper: a neighbour that is not on a solved plan (its state is
+    STOPPED or FAILED, or older than ~odom_timeout) outranks this robot whatever
+    the weights, on its last trajectory, or still at its state's pose if it
+    stopped publishing trajectories; an unresponsive robot is a still obstacle.
 Publishes: ``local_trajectory`` (LocalTrajectory, 20 Hz), ``state`` (RobotState, 20 Hz),
     ``replan_request`` (ReplanRequest, when the trigger rises), ``wheel_cmd``
     (WheelCommand, 200 Hz). A bad configuration ends the node with a fatal log and
@@ -35,8 +41,8 @@ from ..errors import OmmpError
 from ..local_planner import LocalPlanner, LocalPlannerConfig, WheelCommandSource
 from . import logbridge
 from .conversions import msg_to_grid
-from .local_planner_conv import (moving_obstacles, names, odom_to_state, path_ahead, path_to_reference,
-                                 plan_to_msg, trajectory_to_obstacle)
+from .local_planner_conv import (moving_obstacles, names, neighbour_obstacle, odom_to_state, path_ahead,
+                                 path_to_reference, plan_to_msg)
 
 
 _GOAL_TOL_M = 0.1  # ARRIVED: this close to the path's end [m], and at rest
@@ -60,6 +66,8 @@ class LocalPlannerNode:
         self.reference = None
         self.trajectories: Dict[str, LocalTrajectory] = {}
         self.paths: Dict[str, WeightedPath] = {}
+        self.states: Dict[str, tuple] = {}  # rid -> (receipt time [s], RobotState)
+        self.unresponsive: list = []
         self.subs: Dict[str, list] = {}
         self.obstacles: list = []
         self.planner = LocalPlanner(config, None, self.robot_id)
@@ -75,6 +83,8 @@ class LocalPlannerNode:
         rospy.Subscriber("neighbours", NeighbourSet, self.on_neighbours, queue_size=1)
         rospy.Subscriber(self.parent + "map", OccupancyGrid, self.on_map, queue_size=1)
         rospy.Subscriber(self.parent + "moving_obstacles", MovingObstacleArray, self.on_moving, queue_size=1)
+        rospy.Subscriber(self.parent + "unresponsive_robots", MovingObstacleArray, self.on_unresponsive,
+                         queue_size=1)
 
     # ---- inputs -------------------------------------------------------------------
     def on_odom(self, msg: Odometry) -> None:
@@ -110,6 +120,20 @@ class LocalPlannerNode:
         with self.lock:
             self.obstacles = obstacles
 
+    def on_unresponsive(self, msg: MovingObstacleArray) -> None:
+        try:
+            robots = [o for o in moving_obstacles(msg) if o.id != self.robot_id]
+        except OmmpError as err:
+            rospy.logwarn_throttle(5.0, "local_planner %s: unresponsive_robots: %s", self.robot_id, err)
+            return
+        with self.lock:
+            self.unresponsive = robots
+
+    def _on_state(self, msg: RobotState, rid: str) -> None:
+        with self.lock:
+            if rid in self.subs:
+                self.states[rid] = (rospy.get_time(), msg)
+
     def on_neighbours(self, msg: NeighbourSet) -> None:
         wanted = set(names(msg.neighbours)) - {self.robot_id}
         for rid in set(self.subs) - wanted:
@@ -118,13 +142,15 @@ class LocalPlannerNode:
             with self.lock:
                 self.trajectories.pop(rid, None)
                 self.paths.pop(rid, None)
+                self.states.pop(rid, None)
             self.planner.priority.forget(rid)
         for rid in wanted - set(self.subs):
             self.subs[rid] = [
                 rospy.Subscriber(f"{self.parent}{rid}/local_trajectory", LocalTrajectory,
                                  self._store, (self.trajectories, rid), queue_size=1),
                 rospy.Subscriber(f"{self.parent}{rid}/weighted_path", WeightedPath,
-                                 self._store, (self.paths, rid), queue_size=1)]
+                                 self._store, (self.paths, rid), queue_size=1),
+                rospy.Subscriber(f"{self.parent}{rid}/state", RobotState, self._on_state, rid, queue_size=1)]
 
     def _store(self, msg, where) -> None:
         table, rid = where
@@ -150,16 +176,19 @@ class LocalPlannerNode:
             state, reference, planner, path = self.state, self.reference, self.planner, self.path
             reach = 2 * self.config.limits.wheel_speed_mps * self.config.horizon.step_s * \
                 self.config.horizon.matching_points
+            gone = {o.id for o in self.unresponsive}
             neighbours = []
             for rid, traj in self.trajectories.items():
+                if rid in gone:  # its last trajectory is where it meant to go, not where it stopped
+                    continue
                 ahead = path_ahead(self.paths[rid], traj.weight, reach) if rid in self.paths else None
-                neighbours.append((traj, ahead))
-            obstacles = list(self.obstacles)
+                neighbours.append((traj, ahead, self.states.get(rid)))
+            obstacles = list(self.obstacles) + list(self.unresponsive)
         if reason:
             self.stop(now, reason, state)
             return
         try:
-            others = [trajectory_to_obstacle(t, a) for t, a in neighbours if t.points]
+            others = [neighbour_obstacle(t, a, st, now, self.odom_timeout) for t, a, st in neighbours if t.points]
             plan = planner.step(now, state, reference, others, obstacles)
         except OmmpError as err:
             self.stop(now, str(err), state)

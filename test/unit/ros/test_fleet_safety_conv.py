@@ -1,0 +1,82 @@
+"""Neighbours off a solved plan over ROS: what a local planner makes of their state (no master)."""
+from __future__ import annotations
+
+import importlib
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+rospy = pytest.importorskip("rospy")
+
+import ommp_ros1  # noqa: E402
+
+DEVEL = Path(__file__).resolve().parents[3] / ".catkin_ws/devel/lib/python3/dist-packages/ommp_ros1"
+
+
+@pytest.fixture(scope="module")
+def msgs():
+    """The package's generated messages (from the catkin workspace that `make ws` builds)."""
+    if not (DEVEL / "msg").is_dir():
+        pytest.fail(f"messages not generated: run `make ws` ({DEVEL / 'msg'} missing)")
+    if str(DEVEL) not in ommp_ros1.__path__:
+        ommp_ros1.__path__.append(str(DEVEL))
+    return importlib.import_module("ommp_ros1.msg")
+
+
+@pytest.fixture(scope="module")
+def conv(msgs):
+    return importlib.import_module("ommp_ros1.ros.local_planner_conv")
+
+
+def trajectory(msgs, t0=10.0):
+    """r1 driving east from (0, 0) at 1 m/s over 1.5 s, stamped ``t0``."""
+    traj = msgs.LocalTrajectory(robot_id="r1", weight=3.0, radius=0.35)
+    traj.header.stamp = rospy.Time.from_sec(t0)
+    traj.points = [msgs.TrajectoryPoint(t=t, x=t, y=0.0) for t in (0.0, 0.5, 1.0, 1.5)]
+    return traj
+
+
+def state(msgs, status, stamp, x=0.1, y=0.0):
+    msg = msgs.RobotState(robot_id="r1", status=status)
+    msg.header.stamp = rospy.Time.from_sec(stamp)
+    msg.pose.x, msg.pose.y = x, y
+    return msg
+
+
+def test_a_neighbour_without_state_or_moving_is_committed(msgs, conv):
+    assert conv.neighbour_obstacle(trajectory(msgs), None, None, 10.05, 0.5).committed
+    moving = (10.0, state(msgs, msgs.RobotState.MOVING, 10.0))
+    waiting = (10.0, state(msgs, msgs.RobotState.WAITING, 10.0))
+    assert conv.neighbour_obstacle(trajectory(msgs), None, moving, 10.05, 0.5).committed
+    assert conv.neighbour_obstacle(trajectory(msgs), None, waiting, 10.05, 0.5).committed
+
+
+@pytest.mark.parametrize("status", ["STOPPED", "FAILED"])
+def test_a_stopped_neighbour_outranks_on_its_trajectory(msgs, conv, status):
+    st = (10.0, state(msgs, getattr(msgs.RobotState, status), 10.0))
+    ob = conv.neighbour_obstacle(trajectory(msgs), None, st, 10.05, 0.5)
+    assert not ob.committed and ob.weight == 3.0
+    np.testing.assert_allclose(ob.xy[-1], [1.5, 0.0])
+
+
+def test_a_neighbour_with_a_stale_state_is_not_committed(msgs, conv):
+    st = (10.0, state(msgs, msgs.RobotState.MOVING, 10.0))
+    assert not conv.neighbour_obstacle(trajectory(msgs), None, st, 10.6, 0.5).committed
+
+
+def test_a_neighbour_that_stopped_publishing_trajectories_is_still_at_its_state(msgs, conv):
+    st = (11.0, state(msgs, msgs.RobotState.STOPPED, 11.0, x=0.8, y=0.2))  # 1 s after its last trajectory
+    ob = conv.neighbour_obstacle(trajectory(msgs), None, st, 11.05, 0.5)
+    assert not ob.committed
+    np.testing.assert_allclose(ob.xy, [[0.8, 0.2], [0.8, 0.2]])
+    assert ob.times[0] == pytest.approx(11.05)
+
+
+def test_odometry_composed_with_the_start_pose(msgs):
+    from nav_msgs.msg import Odometry
+    gp = importlib.import_module("ommp_ros1.ros.global_planner_node")
+    odom = Odometry()
+    odom.pose.pose.position.x, odom.pose.pose.position.y = 1.0, 0.5
+    assert gp.odom_in_map(odom, (1.0, 2.0, math.pi / 2)) == pytest.approx((0.5, 3.0))
