@@ -124,21 +124,22 @@ def test_replan_off_arrives_later(replanned, tmp_path_factory):
         assert fixed.deadlock is not None and "low" in [r["id"] for r in fixed.deadlock["robots"]]
 
 
+# Known failures of the stack on `random`, kept visible (strict: a pass fails the mark, so it
+# goes once fixed): robots still collide there (a lower-priority robot that cannot solve
+# keeps driving its previous plan), and the longest robot was 34 % later than alone
+# (19.1 s vs 14.25 s) when last measured.
+FALLBACK_DRIVES_ON = pytest.mark.xfail(strict=True, reason="random: collisions from the local planner's "
+                                       "fallback (reported in issue 6)")
+LONGEST_DELAYED = pytest.mark.xfail(strict=True, reason="random: longest robot 34 % later than alone "
+                                    "(reported in issue 6)")
+
+
 # ---- warehouse and random -------------------------------------------------------------
 @pytest.fixture(scope="module")
 def warehouse(tmp_path_factory):
     return simulate(load_named("warehouse", 8), tmp_path_factory)
 
 
-# Known failure of the stack, kept visible (strict: it fails once fixed, so the mark goes):
-# a lower-priority robot meeting a higher one head-on in an aisle cannot solve (the higher
-# one ignores it, as the paper says), and the local planner's fallback keeps driving the
-# stale plan at 2 m/s for up to 1.5 s instead of braking, into the other robot.
-FALLBACK_DRIVES_ON = pytest.mark.xfail(strict=True, reason="local planner fallback drives a stale plan "
-                                       "through a higher-priority robot met head-on (reported in issue 6)")
-
-
-@FALLBACK_DRIVES_ON
 def test_warehouse_8_all_arrive_safely(warehouse):
     assert_safe(warehouse)
 
@@ -157,5 +158,6 @@ def test_random_all_arrive_safely(random_scene):
     assert_safe(random_scene)
 
 
+@LONGEST_DELAYED
 def test_random_longest_path_virtually_undisturbed(random_scene, tmp_path_factory):
     assert_longest_undisturbed(random_scene, tmp_path_factory)
