@@ -120,7 +120,8 @@ class LocalPlanner:
         bar = self.config.barrier
         # A neighbour off a solved plan cannot get out of the way: it outranks everyone
         # (for a hold time after; both memories are updated every period).
-        keep = [o for o in neighbours if self.priority.off_plan(o.id, o.committed, now)
+        rule = bar.off_plan_outranks
+        keep = [o for o in neighbours if (rule and self.priority.off_plan(o.id, o.committed, now))
                 | self.priority.outranks(o.id, o.weight, weight)]
         keep += list(obstacles)
         now_dist = []
@@ -272,7 +273,7 @@ class LocalPlanner:
         plan = None
         if self.last_solved is not None:
             plan = fallback_plan(self.last_solved, now, state, cfg, why)
-            if self._fallback_collides(plan, data, len(chosen)):
+            if cfg.barrier.off_plan_outranks and self._fallback_collides(plan, data, len(chosen)):
                 why += "; fallback would hit an obstacle, braking"
                 plan = None
         if plan is None:

@@ -7,13 +7,22 @@ closer than d0 to an obstacle is replaced by braking at once.
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
+import pytest
 
 from ommp_ros1.local_planner.cylinders import segment_distance
 from ommp_ros1.local_planner.plan import BRAKING, FALLBACK, SOLVED
 from ommp_ros1.local_planner.planner import LocalPlanner
 from ommp_ros1.local_planner.priority import PriorityMemory, TrajectoryObstacle
 from ommp_ros1.local_planner.reference import ReferencePath
+
+
+@pytest.fixture
+def config(config):
+    """The defaults with the rule on (it is off by default, see barrier.off_plan_outranks)."""
+    return replace(config, barrier=replace(config.barrier, off_plan_outranks=True))
 
 
 def d0(config):

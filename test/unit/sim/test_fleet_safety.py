@@ -6,9 +6,11 @@ fail, it brakes and cannot get out of the way, so the higher one must go around
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import pytest
 
-from ommp_ros1.local_planner import controller
+from ommp_ros1.local_planner import LocalPlannerConfig, controller
 from ommp_ros1.local_planner.plan import LocalPlan
 from ommp_ros1.sim.config import SimConfig
 from ommp_ros1.sim.fleet import Fleet
@@ -33,7 +35,9 @@ def test_a_braking_lower_robot_is_not_hit():
     # "high" (12 m to go) drives along y = 2 through where "low" (1 m to go, so lower) stands braking.
     scenario = scene("stalled", 14.0, 4.0, [], [("high", (1.0, 2.0, 0.0), (13.0, 2.0, 0.0)),
                                                  ("low", (6.0, 2.0, 0.0), (7.0, 2.0, 0.0))])
-    fleet = Fleet(scenario, SimConfig(max_time_s=25.0, stall_time_s=10.0))
+    lcfg = LocalPlannerConfig()
+    lcfg = replace(lcfg, barrier=replace(lcfg.barrier, off_plan_outranks=True))
+    fleet = Fleet(scenario, SimConfig(max_time_s=25.0, stall_time_s=10.0), local_config=lcfg)
     braking_only(fleet.by_id["low"])
     result = fleet.run()
     assert not result.safety.collisions, result.safety.collisions[:3]
