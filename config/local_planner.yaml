@@ -33,7 +33,7 @@ barrier:
   c2: 1.0
   soft_extra_m: 0.5
   priority_hysteresis_m: 1.0
-  off_plan_outranks: false  # beyond the paper (fleet safety); off until it keeps the timing tests green
+  off_plan_outranks: true  # beyond the paper (fleet safety): false restores the paper's rule
   off_plan_hold_s: 1.5  # beyond the paper: a neighbour seen off a solved plan outranks everyone this long [s]
   max_obstacles: 10
   slot_buckets:

@@ -95,7 +95,7 @@ class BarrierConfig:
     c2: float = 1.0
     soft_extra_m: float = 0.5  # the penalty acts where distance < d0 + soft_extra_m
     priority_hysteresis_m: float = 1.0  # a pair's order flips only beyond this weight difference
-    off_plan_outranks: bool = False  # beyond the paper: off-plan neighbours outrank, failing fallbacks brake
+    off_plan_outranks: bool = True  # beyond the paper: off-plan neighbours outrank, failing fallbacks brake
     off_plan_hold_s: float = 1.5  # a neighbour seen off a solved plan outranks everyone this long after [s]
     max_obstacles: int = 10  # K: slots in the NLP (nearest ones are kept)
     slot_buckets: Tuple[int, ...] = (0, 2, 5, 10)  # one solver per bucket, smallest that fits
