@@ -5,7 +5,7 @@ SCENARIO ?= warehouse
 ROBOTS ?= 8
 RVIZ ?= 0
 
-.PHONY: setup ws demo test unit rostest lint bench clean screenshot
+.PHONY: setup ws demo test unit rostest test-e2e lint bench clean screenshot
 
 setup:
 	@bash scripts/setup.sh
@@ -27,6 +27,10 @@ unit:
 
 rostest:
 	@bash scripts/rostests.sh
+
+# The end-to-end fleet rostest, known failing (see test/rostest/known_failing/README.md).
+test-e2e: setup
+	@bash scripts/rostests.sh test/rostest/known_failing/*.test
 
 lint:
 	@echo "[lint] Python 3.8 compatibility (vermin) of the package and nodes"

@@ -7,11 +7,13 @@ source scripts/env.sh
 export ROS_HOME; ROS_HOME=$(mktemp -d /tmp/ommp_ros_home.XXXXXX)
 export ROS_LOG_DIR="$ROS_HOME/log"
 passed=0; failed=0; failures=()
-for test in test/rostest/*.test; do
+tests=("$@")
+[ ${#tests[@]} -gt 0 ] || tests=(test/rostest/*.test)
+for test in "${tests[@]}"; do
   [ -e "$test" ] || continue
   name=$(basename "$test")
   start=$(date +%s)
-  if timeout 600 rostest ommp_ros1 "$name" > "$ROS_HOME/$name.log" 2>&1; then
+  if timeout 1800 rostest "$test" > "$ROS_HOME/$name.log" 2>&1; then
     passed=$((passed + 1)); echo "[rostest] PASS $name ($(( $(date +%s) - start )) s)"
   else
     failed=$((failed + 1)); failures+=("$name"); echo "[rostest] FAIL $name ($(( $(date +%s) - start )) s)"

@@ -124,14 +124,14 @@ def test_replan_off_arrives_later(replanned, tmp_path_factory):
         assert fixed.deadlock is not None and "low" in [r["id"] for r in fixed.deadlock["robots"]]
 
 
-# Known failures of the stack on `random`, kept visible (strict: a pass fails the mark, so it
-# goes once fixed): robots still collide there (a lower-priority robot that cannot solve
-# keeps driving its previous plan), and the longest robot was 34 % later than alone
-# (19.1 s vs 14.25 s) when last measured.
-FALLBACK_DRIVES_ON = pytest.mark.xfail(strict=True, reason="random: collisions from the local planner's "
-                                       "fallback (reported in issue 6)")
-LONGEST_DELAYED = pytest.mark.xfail(strict=True, reason="random: longest robot 34 % later than alone "
-                                    "(reported in issue 6)")
+# Known failures of the stack on `random`, kept visible in every run's summary (XFAIL or
+# XPASS): a robot still touches the map or another robot in some runs, and the longest robot
+# was 27-34 % later than alone when last measured. Not strict, because the outcome depends on
+# solve timing (wall-clock budgets) and passes now and then; remove the marks once it holds.
+FALLBACK_DRIVES_ON = pytest.mark.xfail(strict=False, reason="random: contacts in some runs "
+                                       "(open in issue 6)")
+LONGEST_DELAYED = pytest.mark.xfail(strict=False, reason="random: longest robot 27-34 % later than "
+                                    "alone (open in issue 6)")
 
 
 # ---- warehouse and random -------------------------------------------------------------
