@@ -8,12 +8,13 @@ are not installed are reported as such, never faked.
 """
 from __future__ import annotations
 
-import math
 import statistics
 import time
 from typing import Callable, Dict, List, Tuple
 
 import numpy as np
+
+from ..global_planner.octile_graph import octile_graph
 
 Cell = Tuple[int, int]
 
@@ -42,25 +43,9 @@ def _skimage(free: np.ndarray) -> Callable[[Cell, Cell], np.ndarray]:
 
 
 def _csgraph(free: np.ndarray) -> Callable[[Cell, Cell], np.ndarray]:
-    import scipy.sparse as sp
     from scipy.sparse.csgraph import dijkstra
     h, w = free.shape
-    idx = np.arange(h * w).reshape(h, w)
-    rows, cols, vals = [], [], []
-    for dr in (-1, 0, 1):
-        for dc in (-1, 0, 1):
-            if not (dr or dc):
-                continue
-            r0, r1, c0, c1 = max(0, -dr), h - max(0, dr), max(0, -dc), w - max(0, dc)
-            ok = free[r0:r1, c0:c1] & free[r0 + dr:r1 + dr, c0 + dc:c1 + dc]
-            if dr and dc:  # no corner cutting
-                ok &= free[r0 + dr:r1 + dr, c0:c1] & free[r0:r1, c0 + dc:c1 + dc]
-            src = idx[r0:r1, c0:c1][ok]
-            rows.append(src)
-            cols.append(src + dr * w + dc)
-            vals.append(np.full(src.size, math.sqrt(2.0) if dr and dc else 1.0))
-    graph = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                          shape=(h * w, h * w))
+    graph = octile_graph(free)
 
     def search(s: Cell, g: Cell) -> np.ndarray:
         _, pred = dijkstra(graph, indices=s[0] * w + s[1], return_predecessors=True)

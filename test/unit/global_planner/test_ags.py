@@ -5,12 +5,12 @@ import math
 
 import numpy as np
 import pytest
-import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
 from ommp_ros1.global_planner.ags import (GridSearch, augmented_search, coarsen_cost, octile_length,
                                           penalty_mask, turning_points)
 from ommp_ros1.global_planner.config import AgsConfig
+from ommp_ros1.global_planner.octile_graph import octile_graph
 
 from .conftest import RES, island_map, random_map, warehouse_map
 
@@ -22,22 +22,7 @@ def _free(grid, radius=0.35):
 def _reference_length(free: np.ndarray, start, goal) -> float:
     """Octile shortest path length [cells] without corner cutting, by scipy's Dijkstra."""
     h, w = free.shape
-    idx = np.arange(h * w).reshape(h, w)
-    rows, cols, vals = [], [], []
-    for dr in (-1, 0, 1):
-        for dc in (-1, 0, 1):
-            if not (dr or dc):
-                continue
-            r0, r1, c0, c1 = max(0, -dr), h - max(0, dr), max(0, -dc), w - max(0, dc)
-            ok = free[r0:r1, c0:c1] & free[r0 + dr:r1 + dr, c0 + dc:c1 + dc]
-            if dr and dc:
-                ok &= free[r0 + dr:r1 + dr, c0:c1] & free[r0:r1, c0 + dc:c1 + dc]
-            src = idx[r0:r1, c0:c1][ok]
-            rows.append(src)
-            cols.append(src + dr * w + dc)
-            vals.append(np.full(src.size, math.sqrt(2.0) if dr and dc else 1.0))
-    graph = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                          shape=(h * w, h * w))
+    graph = octile_graph(free)
     dist = dijkstra(graph, indices=start[0] * w + start[1])
     return float(dist[goal[0] * w + goal[1]])
 
