@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 
 import rospy
 import tf2_ros
@@ -70,9 +69,7 @@ def main() -> None:
         params = read_bus_params()
         bus = open_bus(params, timeout_s=float(rospy.get_param("~bus_timeout", 10.0)))
     except OmmpError as err:
-        rospy.logfatal("base_driver: %s", err)
-        time.sleep(0.5)  # rosout publishes from a queue: let the fatal reach /rosout first
-        sys.exit(1)
+        logbridge.fatal("base_driver: %s", err)
     driver = BaseDriver(bus, config).start()
 
     def shutdown() -> None:

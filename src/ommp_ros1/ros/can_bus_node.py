@@ -29,8 +29,7 @@ def main() -> None:
     try:
         broker = BrokerThread(port, channels)
     except OSError as err:
-        rospy.logfatal("can_bus: cannot serve on %s:%d: %s", HOST, port, err)
-        sys.exit(1)
+        logbridge.fatal("can_bus: cannot serve on %s:%d: %s", HOST, port, err)
     rospy.on_shutdown(broker.close)
     rospy.loginfo("can_bus: socketcand broker on %s:%d, channels %s", HOST, broker.port, channels or "any")
     rospy.spin()

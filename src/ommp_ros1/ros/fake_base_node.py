@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 
 import rospy
 from geometry_msgs.msg import PoseStamped
@@ -49,9 +48,7 @@ def main() -> None:
         params = read_bus_params()
         bus = open_bus(params, timeout_s=float(rospy.get_param("~bus_timeout", 10.0)))
     except (OmmpError, TypeError, ValueError) as err:
-        rospy.logfatal("fake_base: %s", err)
-        time.sleep(0.5)  # rosout publishes from a queue: let the fatal reach /rosout first
-        sys.exit(1)
+        logbridge.fatal("fake_base: %s", err)
     base = FakeBase(bus, config).start()
 
     def shutdown() -> None:

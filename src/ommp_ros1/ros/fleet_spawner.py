@@ -33,7 +33,6 @@ from __future__ import annotations
 import contextlib
 import io
 import os
-import sys
 import threading
 from pathlib import Path
 from typing import Any, Dict, List, Mapping, Sequence, Tuple
@@ -293,8 +292,7 @@ def main() -> None:
     try:
         robots, radius = fleet_robots()
     except ScenarioError as err:
-        rospy.logfatal("fleet_spawner: %s", err)
-        sys.exit(1)
+        logbridge.fatal("fleet_spawner: %s", err)
     launch_file = rospy.get_param("~robot_launch", "") or _default_launch()
     extra = dict(rospy.get_param("~robot_args", {}) or {})
     timeout_s = float(rospy.get_param("~startup_timeout_s", 60.0))

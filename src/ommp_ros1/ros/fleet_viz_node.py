@@ -14,7 +14,6 @@ Publishes:
 """
 from __future__ import annotations
 
-import sys
 import threading
 
 import rospy
@@ -70,8 +69,7 @@ def main() -> None:
         if "robot_radius_m" not in rospy.get_param("~viz", {}):
             cfg = VizConfig(**{**cfg.__dict__, "robot_radius_m": radius})
     except OmmpError as err:
-        rospy.logfatal("fleet_viz: %s", err)
-        sys.exit(1)
+        logbridge.fatal("fleet_viz: %s", err)
     FleetViz(cfg, [r.id for r in robots], radius)
     rospy.loginfo("fleet_viz: drawing %d robots (%s) on %s", len(robots),
                   ", ".join(r.id for r in robots), rospy.resolve_name("fleet_markers"))

@@ -34,7 +34,6 @@ node at start-up with a fatal log and exit status 1.
 """
 from __future__ import annotations
 
-import sys
 from typing import Dict, Optional, Tuple
 
 import numpy as np
@@ -260,8 +259,7 @@ def main() -> None:
         params.setdefault("robot_radius_m", radius)
         config = from_dict(GlobalPlannerConfig, params, "~planner")
     except OmmpError as err:
-        rospy.logfatal(f"global_planner: {err}")
-        sys.exit(1)
+        logbridge.fatal("global_planner: %s", err)
     node = GlobalPlannerNode(grid, robots, config)
     rospy.loginfo(f"global_planner: {len(node.service.robots)} robots on a {grid.width} x {grid.height} "
                   f"map at {grid.resolution:g} m; planning")

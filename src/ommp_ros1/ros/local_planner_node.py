@@ -24,9 +24,7 @@ Publishes: ``local_trajectory`` (LocalTrajectory, 20 Hz), ``state`` (RobotState,
 """
 from __future__ import annotations
 
-import sys
 import threading
-import time
 from typing import Dict, Optional
 
 import numpy as np
@@ -253,9 +251,7 @@ def main() -> None:
         config = from_dict(LocalPlannerConfig, rospy.get_param("~local_planner", {}), "~local_planner")
         node = LocalPlannerNode(config)
     except OmmpError as err:
-        rospy.logfatal("local_planner: %s", err)
-        time.sleep(0.5)  # rosout publishes from a queue: let the fatal reach /rosout first
-        sys.exit(1)
+        logbridge.fatal("local_planner: %s", err)
     horizon = config.horizon
     rospy.Timer(rospy.Duration(1.0 / horizon.solve_hz), node.solve)
     rospy.Timer(rospy.Duration(1.0 / horizon.control_hz), node.command)

@@ -15,3 +15,19 @@ def attach(level: int = logging.INFO) -> None:
         if handler not in package.handlers:
             package.addHandler(handler)
     package.propagate = False
+
+
+def fatal(message: str, *args) -> None:
+    """Log ``message`` as fatal and end the node with exit status 1.
+
+    rosout publishes from a queue, so the node waits a moment first; otherwise a
+    node that dies at start-up would leave no trace on /rosout.
+    """
+    import sys
+    import time
+
+    import rospy
+
+    rospy.logfatal(message, *args)
+    time.sleep(0.5)
+    sys.exit(1)

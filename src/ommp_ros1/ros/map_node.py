@@ -11,7 +11,6 @@ a non-zero exit status; nothing is published half-loaded.
 """
 from __future__ import annotations
 
-import sys
 
 import rospy
 from nav_msgs.msg import MapMetaData, OccupancyGrid
@@ -34,8 +33,7 @@ def main() -> None:
             path = str(shipped_paths(rospy.get_param("~scenario", "warehouse"))[0])
         grid = load_map(path)
     except OmmpError as err:
-        rospy.logfatal("map_node: %s", err)
-        sys.exit(1)
+        logbridge.fatal("map_node: %s", err)
     stamp = rospy.Time.now()
     rospy.Publisher("map_metadata", MapMetaData, queue_size=1, latch=True).publish(grid_info(grid, stamp))
     rospy.Publisher("map", OccupancyGrid, queue_size=1, latch=True).publish(grid_to_msg(grid, frame_id, stamp))
