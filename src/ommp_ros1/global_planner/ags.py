@@ -13,8 +13,12 @@ obstacles (or, where walls would cut the way, as cells of raised cost): the
 higher orders bend earlier and keep away from obstacle corners. An order whose
 path would be longer than ``1 + max_detour`` times order 1's keeps the previous
 order's path instead, so the safety corridor never turns into a long detour; so
-does an order whose path comes closer to an obstacle than the previous order's. Every order's
-path is returned; the corridor between order 1 and order N is part of the result.
+does an order whose path comes closer to an obstacle than the previous order's, and,
+when the caller's costs raise some cells (replanning's penalised regions), an order
+whose search cost under those costs exceeds ``1 + max_detour`` times order 1's: where
+the turning-point discs close the way round a region, the way through it is shorter
+but not cheaper, and must not come back in a higher order. Every order's path is
+returned; the corridor between order 1 and order N is part of the result.
 
 Cells are ``(row, col)`` pairs of the grid (row 0 = lowest y).
 """
@@ -23,7 +27,7 @@ from __future__ import annotations
 import math
 import threading
 from collections import OrderedDict
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 import cv2
 import numpy as np
@@ -177,6 +181,13 @@ def octile_length(path: np.ndarray) -> float:
     return float(np.count_nonzero(steps == 1) + math.sqrt(2.0) * np.count_nonzero(steps == 2))
 
 
+def path_cost(path: np.ndarray, cost: np.ndarray) -> int:
+    """Search cost of a cell path: each step's octile cost times the node cost of the cell it enters."""
+    steps = np.abs(np.diff(path, axis=0)).sum(axis=1)
+    step = np.where(steps == 2, DIAGONAL, STRAIGHT).astype(np.int64)
+    return int((step * cost[path[1:, 0], path[1:, 1]].astype(np.int64)).sum())
+
+
 def penalty_mask(shape: Tuple[int, int], points: np.ndarray, kernel: np.ndarray,
                  window: Window, keep: Sequence[Cell] = ()) -> np.ndarray:
     """bool mask of ``window`` (its own shape): cells within the kernel around ``points``.
@@ -209,24 +220,39 @@ def _penalised(base: np.ndarray, mask: np.ndarray, window: Window, value: int) -
 
 
 def _higher_order(grid: GridSearch, start: Cell, goal: Cell, base: np.ndarray, mask: np.ndarray,
-                  window: Window, penalty: int, longest: float) -> Optional[np.ndarray]:
-    """One higher-order search, or None when it would detour beyond ``longest`` cells.
+                  window: Window, penalty: int, fits: Callable[[np.ndarray], bool]) -> Optional[np.ndarray]:
+    """One higher-order search, or None when its path does not ``fit`` (too long or too dear).
 
     The paper treats turning points as obstacles; where those walls would cut the
-    start off the goal, or force a path longer than ``longest``, the discs become
-    soft (``penalty`` times the step cost) instead.
+    start off the goal, or force a path that does not fit, the discs become soft
+    (``penalty`` times the step cost) instead.
     """
     r0, r1, c0, c1 = window
     closed = _penalised(base, mask, window, 0)
     _, labels = cv2.connectedComponents((closed > 0).astype(np.uint8), connectivity=4)
     if labels[start[0] - r0, start[1] - c0] == labels[goal[0] - r0, goal[1] - c0]:
         path = grid.search(start, goal, closed, window)
-        if path is not None and octile_length(path) <= longest:
+        if path is not None and fits(path):
             return path
     if penalty <= 1:
         return None
     path = grid.search(start, goal, _penalised(base, mask, window, penalty), window)
-    return path if path is not None and octile_length(path) <= longest else None
+    return path if path is not None and fits(path) else None
+
+
+def _first_order(grid: GridSearch, start: Cell, goal: Cell, base: np.ndarray, margin: int,
+                 raised: bool) -> Optional[np.ndarray]:
+    """Order 1: A* in the box around start and goal, the whole grid when the box has no path.
+
+    With raised costs, a box path that enters a raised cell is checked against the
+    whole grid too: the way round a penalised region may leave the box.
+    """
+    first = grid.search(start, goal, base, grid.window_around(np.array([start, goal]), margin))
+    if first is not None and raised and int(base[first[:, 0], first[:, 1]].max()) > 1:
+        whole = grid.search(start, goal, base)
+        if whole is not None and path_cost(whole, base) < path_cost(first, base):
+            first = whole
+    return first if first is not None else grid.search(start, goal, base)
 
 
 def augmented_search(grid: GridSearch, start: Cell, goal: Cell, cfg: AgsConfig,
@@ -248,17 +274,21 @@ def augmented_search(grid: GridSearch, start: Cell, goal: Cell, cfg: AgsConfig,
         One cell path (n_k, 2) per order, order 1 first; empty if no path exists.
     """
     base = grid.base_cost if cost is None else cost
+    raised = cost is not None and int(base.max(initial=0)) > 1
     margin = int(math.ceil(cfg.window_margin_m / resolution))
-    ends = np.array([start, goal])
-    first = grid.search(start, goal, base, grid.window_around(ends, margin))
-    if first is None:
-        first = grid.search(start, goal, base)
+    first = _first_order(grid, start, goal, base, margin, raised)
     if first is None:
         return []
     paths = [first]
     window = grid.window_around(first, margin)
     kernel = disc_kernel(cfg.penalty_radius_m / resolution)
     longest = (1.0 + cfg.max_detour) * octile_length(first)
+    dearest = (1.0 + cfg.max_detour) * path_cost(first, base) if raised else math.inf
+
+    def fits(path: np.ndarray) -> bool:
+        # length for the corridor; cost (with the caller's raised cells, without the
+        # turning-point discs) so that a higher order never buys length with a region
+        return octile_length(path) <= longest and (not raised or path_cost(path, base) <= dearest)
     turns = [turning_points(first)]
     for _ in range(2, cfg.order + 1):
         if len(paths) > 1 and paths[-1] is paths[-2]:
@@ -271,7 +301,7 @@ def augmented_search(grid: GridSearch, start: Cell, goal: Cell, cfg: AgsConfig,
         if len(points):  # a straight line has nothing to bend away from
             mask = penalty_mask(grid.shape, points, kernel, window, keep=(start, goal))
             path = _higher_order(grid, start, goal, base, mask, window,
-                                 int(round(cfg.penalty_cost)), longest)
+                                 int(round(cfg.penalty_cost)), fits)
         if path is not None and clearance is not None and (
                 clearance[path[:, 0], path[:, 1]].min() < clearance[paths[-1][:, 0], paths[-1][:, 1]].min()):
             path = None

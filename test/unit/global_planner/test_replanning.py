@@ -78,3 +78,47 @@ def test_choice_needs_a_speed_and_sane_inputs():
         choose_path(0.0, 0.0, 5.0, 1.0, 6.0, 1.0)
     with pytest.raises(ValueError, match="finite"):
         choose_path(1.0, float("nan"), 5.0, 1.0, 6.0, 1.0)
+
+
+# ---- penalty mode keeps every AGS order out of the penalised region ----------------------
+# Two 1 m corridors round a block: the northern one is the short way and holds the region
+# (a parked robot), the southern one is the longer way round. Order 1 avoids the region, and
+# so must every higher order: their turning-point discs close the narrow southern corridor,
+# and a search that only guarded path length went back through the region (shorter, but
+# 10000 times dearer per cell).
+def _two_corridors():
+    from ommp_ros1.scenario_gen import draw
+    return draw(14.0, 8.0, [(4.0, 3.0, 10.0, 5.0), (4.0, 6.0, 10.0, 8.0), (4.0, 0.0, 10.0, 2.0)])
+
+
+@pytest.mark.parametrize("coarsen", [1, 2])
+@pytest.mark.parametrize("order", [2, 3, 4])
+def test_penalty_mode_keeps_every_order_out_of_the_region(coarsen, order):
+    from ommp_ros1.global_planner.config import AgsConfig
+    region, radius = np.array([[7.0, 5.5]]), 0.7
+    cfg = GlobalPlannerConfig(ags=AgsConfig(order=order, coarsen=coarsen), replan=ReplanConfig(mode="penalty"))
+    planner = GlobalPlanner(_two_corridors(), cfg)
+    start, goal = (1.0, 4.3), (11.0, 4.3)
+    plain = planner.plan("low", start, goal)
+    assert np.hypot(*(plain.xy - region[0]).T).min() < radius  # the short way runs through it
+    new = planner.replan("low", start, goal, region, radius)
+    assert len(new.orders) == order
+    for k, path in enumerate(new.orders, start=1):
+        gap = np.hypot(*(path - region[0]).T).min()
+        assert gap >= radius - 0.05 * coarsen, f"order {k} passes {gap:.3f} m from the region"
+    assert np.hypot(*(new.xy - region[0]).T).min() >= radius - 0.05
+    assert new.xy[len(new.xy) // 2, 1] < 3.0  # the southern corridor
+
+
+def test_penalty_mode_order_one_leaves_the_search_box_to_go_round_the_region():
+    # a 1.25 m corridor south of a long block; start and goal 2 m apart in it with the region
+    # between them; the way round (via the north corridor, ~30 m) lies outside the 3 m box
+    # around start and goal, where order 1 used to take the region instead
+    from ommp_ros1.scenario_gen import draw
+    planner = GlobalPlanner(draw(12.0, 10.0, [(2.0, 1.5, 10.0, 8.0)]),
+                            GlobalPlannerConfig(replan=ReplanConfig(mode="penalty")))
+    region, start, goal = np.array([[6.0, 0.9]]), (5.0, 0.9), (7.0, 0.9)
+    new = planner.replan("r", start, goal, region, 0.7)
+    for k, path in enumerate(new.orders, start=1):
+        assert np.hypot(*(path - region[0]).T).min() >= 0.6, f"order {k} enters the region"
+    assert new.length_m > 20.0 and new.xy[:, 1].max() > 8.0  # round by the north corridor
