@@ -22,3 +22,9 @@ replan:
   mode: penalty           # penalty (heuristic value 10000) or closed (CloseList)
   region_cost: 10000.0    # the paper's value
   region_radius_m: 0.7    # disc around each point another robot will occupy [m]
+  lookahead_m: 4.5        # ours: S_pred, path ahead a 1.5 s local plan aims at (3 m reach + 1.5 m forward search)
+  t_opti_cap_s: 600.0     # ours: T_opti of a local plan that makes no progress [s]
+  trajectory_timeout_s: 1.0 # ours: an older local trajectory no longer gives the pace [s]
+  pace_window_s: 3.0      # ours: else the pace is the progress over this much state history [s]
+  blocked_after_s: 3.0    # ours: STOPPED/FAILED this long -> closed region in the others' replans [s]
+  blocker_margin_m: 0.05  # ours: closed disc of a blocked robot = 2 robot radii + this [m]

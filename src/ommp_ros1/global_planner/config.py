@@ -100,17 +100,38 @@ class FitConfig:
 class ReplanConfig:
     """Replanning around the regions other robots will occupy (Algorithm 3).
 
+    The paper gives only the region cost; the fields after ``region_radius_m`` are
+    ours (the paper's local trajectory runs to its local goal in a free time, ours
+    spans a fixed horizon, and the paper does not handle robots that stop for good).
+
     Attributes:
         mode: ``penalty`` (cells of the regions cost ``region_cost``, the paper's
             heuristic value 10000) or ``closed`` (they are obstacles for this search).
         region_cost: cost multiplier of a region cell in ``penalty`` mode.
         region_radius_m: radius of the disc marked around each region point [m]
             (default: two robot radii, the footprint another robot blocks).
+        lookahead_m: S_pred, the length of path ahead the local plan aims at (its
+            horizon's reach, 2 m/s x 15 x 0.1 s, plus the forward search 1.5 m) [m].
+        t_opti_cap_s: T_opti of a robot whose local plan makes no progress at all [s].
+        trajectory_timeout_s: a local trajectory older than this (receipt time against
+            the robot's latest state) no longer gives the pace along the path [s].
+        pace_window_s: without a fresh trajectory, the pace is the robot's progress
+            along its path over this many seconds of states [s].
+        blocked_after_s: a robot whose state has been STOPPED or FAILED this long is,
+            like an unresponsive one, a closed region in the others' replans [s].
+        blocker_margin_m: a blocked robot's closed disc has radius two robot radii
+            plus this margin [m].
     """
 
     mode: str = "penalty"
     region_cost: float = 10000.0
     region_radius_m: float = 0.7
+    lookahead_m: float = 4.5
+    t_opti_cap_s: float = 600.0
+    trajectory_timeout_s: float = 1.0
+    pace_window_s: float = 3.0
+    blocked_after_s: float = 3.0
+    blocker_margin_m: float = 0.05
 
     def validate(self) -> None:
         """Raise ValueError on values the replanner cannot use."""
@@ -120,6 +141,13 @@ class ReplanConfig:
             raise ValueError(f"region_cost must lie in [1, 100000], got {self.region_cost}")
         if self.region_radius_m < 0:
             raise ValueError(f"region_radius_m must be >= 0, got {self.region_radius_m}")
+        for name in ("lookahead_m", "t_opti_cap_s", "trajectory_timeout_s", "pace_window_s"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+        if self.blocked_after_s < 0:
+            raise ValueError(f"blocked_after_s must be >= 0, got {self.blocked_after_s}")
+        if self.blocker_margin_m < 0:
+            raise ValueError(f"blocker_margin_m must be >= 0, got {self.blocker_margin_m}")
 
 
 @dataclass(frozen=True)

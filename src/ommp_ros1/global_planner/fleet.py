@@ -11,8 +11,21 @@ error; other robots are unaffected. A replan is taken only when the travel-time
 comparison (``replanning.choose_path``) prefers it; otherwise the outcome says
 ``rejected`` and the old path stays. For that comparison the service tracks, per
 robot, the length travelled and the time taken since its current path began
-(v̄), and the latest local trajectory's duration (T_opti) and end point (S_pred
-is the old path's remaining length at the robot minus that at the end point).
+(v̄). S_pred is the path ahead the local plan aims at (``replan.lookahead_m``, at
+most what remains) and T_opti the time to cover it at the pace along the path
+that the robot makes now: the progress of its latest local trajectory over that
+trajectory's duration, or, without a fresh trajectory, its progress over the last
+``replan.pace_window_s`` of states. A robot queueing behind another plans almost
+no progress, so its T_opti grows as the paper's free-time local plan's does, and
+a detour wins once it is faster (the simulator's ``_optimised_time`` alike).
+
+Blockers (``set_blockers``: unresponsive robots, robots stopped for long, see
+``blockers.py``) are closed discs in every other robot's replans and new-goal
+plans. A robot whose remaining path runs through a new blocker is replanned at
+once, without waiting for its own replan flag (the flag rises only after the
+local planner's stall time, and only once per path), and such a path is replaced
+without the travel-time comparison: a path through a robot that will not move
+never arrives, whatever the estimate says.
 """
 from __future__ import annotations
 
@@ -21,12 +34,13 @@ import math
 import queue
 import threading
 import time
-from dataclasses import dataclass
-from typing import Callable, Dict, List, Optional, Sequence, Tuple
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Callable, Deque, Dict, Iterable, List, Optional, Sequence, Set, Tuple
 
 import numpy as np
 
-from ..errors import PlannerError
+from ..errors import NoPathFound, PlannerError
 from .distance_table import DistanceTable
 from .planner import GlobalPath, GlobalPlanner
 from .replanning import TravelTimeChoice, choose_path
@@ -47,7 +61,9 @@ class Outcome:
         revision: increases with every path the robot is given (0 = none yet).
         error: the PlannerError, when planning failed.
         rejected: True when a replan was found but was not faster.
-        choice: the travel-time comparison of a replan.
+        choice: the travel-time comparison of a replan (None when none was made).
+        reason: why a replan was taken without the comparison (its old path ran
+            through a blocker), '' otherwise.
     """
 
     robot: str
@@ -57,18 +73,25 @@ class Outcome:
     error: Optional[PlannerError] = None
     rejected: bool = False
     choice: Optional[TravelTimeChoice] = None
+    reason: str = ""
 
 
 @dataclass
 class _Progress:
-    """Length travelled [m] and time [s] since the robot's current path began."""
+    """Length travelled [m] and time [s] since the robot's current path began, and its recent pace.
+
+    ``history`` holds (stamp [s], x, y) of the last pace window of states; ``traj``
+    the latest local trajectory as float (k, 3) rows of (t [s], x, y [m]), received
+    at ``traj_s`` [s].
+    """
 
     last_xy: Optional[XY] = None
     passed_m: float = 0.0
     since_s: Optional[float] = None
     last_s: Optional[float] = None
-    traj_end: Optional[XY] = None
-    traj_duration_s: float = 0.0
+    history: Deque[Tuple[float, float, float]] = field(default_factory=deque)
+    traj: Optional[np.ndarray] = None
+    traj_s: Optional[float] = None
 
 
 class FleetService:
@@ -96,6 +119,10 @@ class FleetService:
         self._revision: Dict[str, int] = {rid: 0 for rid in self.robots}
         self._progress: Dict[str, _Progress] = {rid: _Progress() for rid in self.robots}
         self.table = DistanceTable(self.robots, comm_radius_m)
+        self.replan_config = planner.config.replan
+        self._blockers: Dict[str, Tuple[XY, str]] = {}  # rid -> (position [m], reason)
+        self._forced: Set[str] = set()  # robots with a blocker replan queued
+        self._warned: Set[Tuple[str, str]] = set()  # (robot, problem) already reported
         self._lock = threading.Lock()
         self._jobs: "queue.Queue[Optional[tuple]]" = queue.Queue()
         self._worker: Optional[threading.Thread] = None
@@ -128,10 +155,56 @@ class FleetService:
         self._jobs.put(("plan", robot, here, (float(goal[0]), float(goal[1]))))
 
     def replan(self, robot: str, position: XY, avoid_xy: np.ndarray, radius_m: Optional[float]) -> None:
-        """Algorithm 3 for ``robot`` at ``position``, avoiding discs around ``avoid_xy``."""
+        """Algorithm 3 for ``robot`` at ``position``, avoiding discs around ``avoid_xy``.
+
+        The current blockers (other than ``robot``) are closed in the search too.
+        """
         self._check(robot)
         self._jobs.put(("replan", robot, (float(position[0]), float(position[1])),
-                        np.asarray(avoid_xy, dtype=float).reshape(-1, 2), radius_m))
+                        np.asarray(avoid_xy, dtype=float).reshape(-1, 2), radius_m, ""))
+
+    def set_blockers(self, blockers: Iterable) -> List[str]:
+        """Set the robots that will not move (items with ``robot``, ``xy``, ``reason``, e.g. ``Blocker``).
+
+        A blocker that is not a robot of the fleet, or stands off the map or at a
+        non-finite position, is logged once (naming it) and left out; everything
+        else goes on as before. Every robot whose remaining path runs through a
+        blocker that is new (or has moved by more than a cell) gets a replan.
+
+        Returns:
+            The robots given a replan by this call.
+        """
+        fresh = {}
+        for b in blockers:
+            usable = self._usable_blocker(str(b.robot), b.xy)
+            if usable is not None:
+                fresh[str(b.robot)] = (usable, str(b.reason))
+        res = self.planner.map.resolution
+        with self._lock:
+            new = {rid: xy for rid, (xy, _) in fresh.items() if rid not in self._blockers
+                   or math.dist(xy, self._blockers[rid][0]) > res}
+            self._blockers = fresh
+            if not new:
+                return []
+            waiting = [(rid, self._path[rid], self._progress[rid].last_xy or self._start[rid])
+                       for rid in self.robots if rid not in fresh and rid not in self._forced
+                       and self._path[rid] is not None]
+        sent = []
+        for rid, path, here in waiting:
+            through = self._through(path, here, new)
+            if through:
+                why = "its path runs through " + ", ".join(
+                    f"{b} ({fresh[b][1]})" for b in through)
+                with self._lock:
+                    self._forced.add(rid)
+                self._jobs.put(("replan", rid, here, np.empty((0, 2)), None, why))
+                sent.append(rid)
+        return sent
+
+    def blockers(self) -> Dict[str, XY]:
+        """The blockers in use, by robot id: their positions [m]."""
+        with self._lock:
+            return {rid: xy for rid, (xy, _) in self._blockers.items()}
 
     def update_state(self, robot: str, x: float, y: float, stamp_s: float) -> None:
         """Record a robot's position [m] at time ``stamp_s`` [s] (distance table, progress)."""
@@ -146,13 +219,23 @@ class FleetService:
             if p.since_s is None:
                 p.since_s = stamp_s
             p.last_xy, p.last_s = (x, y), stamp_s
+            p.history.append((stamp_s, x, y))
+            while p.history and stamp_s - p.history[0][0] > self.replan_config.pace_window_s:
+                p.history.popleft()
 
-    def update_local_trajectory(self, robot: str, end_xy: XY, duration_s: float) -> None:
-        """Record the end point [m] and duration [s] of the robot's latest local trajectory."""
+    def update_local_trajectory(self, robot: str, txy: np.ndarray, received_s: float) -> None:
+        """Record the robot's latest local trajectory: float (k, 3) rows of (t [s], x [m], y [m]).
+
+        ``received_s`` [s] is on the clock of the states' stamps; a trajectory older
+        than ``replan.trajectory_timeout_s`` against the latest state is not used.
+        """
         self._check(robot)
+        txy = np.asarray(txy, dtype=float).reshape(-1, 3)
+        if not (np.isfinite(txy).all() and math.isfinite(received_s)):
+            raise ValueError(f"robot {robot}: non-finite local trajectory")
         with self._lock:
             p = self._progress[robot]
-            p.traj_end, p.traj_duration_s = (float(end_xy[0]), float(end_xy[1])), max(float(duration_s), 0.0)
+            p.traj, p.traj_s = txy, float(received_s)
 
     # -- queries ---------------------------------------------------------------
     def neighbours(self) -> Dict[str, List[Tuple[str, float]]]:
@@ -201,25 +284,72 @@ class FleetService:
         log.debug("%s", err)
         return Outcome(robot, kind, self.path(robot), self.revision(robot), error=err)
 
+    def _usable_blocker(self, robot: str, xy) -> Optional[XY]:
+        """``xy`` as a point on the map, or None (logged once per robot and problem) when it cannot be closed."""
+        x, y = float(xy[0]), float(xy[1])
+        if robot not in self._path:
+            kind, problem = "unknown", f"blocker {robot!r} is not a robot of this fleet ({', '.join(self.robots)})"
+        elif not (math.isfinite(x) and math.isfinite(y)):
+            kind, problem = "non-finite", f"robot {robot}: blocked at a non-finite position ({x}, {y})"
+        else:
+            grid = self.planner.map
+            row, col = (int(v) for v in grid.world_to_cell(x, y))
+            kind, problem = ("", "") if grid.in_bounds(row, col) else (
+                "off-map", f"robot {robot}: blocked at ({x:.2f}, {y:.2f}) m, cell ({row}, {col}), "
+                           f"outside the map {grid.source}")
+        if not problem:
+            self._warned = {w for w in self._warned if w[0] != robot}  # a new problem is told again
+            return x, y
+        if (robot, kind) not in self._warned:
+            self._warned.add((robot, kind))
+            log.warning("global planner: %s; not closed in the others' replans", problem)
+        return None
+
+    def _through(self, path: GlobalPath, here: XY, blockers: Dict[str, XY]) -> List[str]:
+        """The blockers whose disc (touching distance, two robot radii) the path ahead of ``here`` enters."""
+        ahead = path.xy[_nearest(path, here):]
+        touch = 2.0 * self.planner.config.robot_radius_m
+        return sorted(rid for rid, (bx, by) in blockers.items()
+                      if float(np.hypot(ahead[:, 0] - bx, ahead[:, 1] - by).min()) < touch)
+
+    def _closed(self, robot: str) -> Dict[str, XY]:
+        with self._lock:
+            return {rid: xy for rid, (xy, _) in self._blockers.items() if rid != robot}
+
     def _plan(self, robot: str, start: XY, goal: XY) -> Outcome:
+        closed = self._closed(robot)
         try:
-            path = self.planner.plan(robot, start, goal)
+            try:  # a new goal goes round the blockers where it can, else it waits behind them
+                path = self.planner.replan(robot, start, goal, closed_xy=_points(closed)) if closed else \
+                    self.planner.plan(robot, start, goal)
+            except NoPathFound:
+                path = self.planner.plan(robot, start, goal)
         except (PlannerError, ValueError) as err:
             return self._failed(robot, "plan", err)
         with self._lock:
             self._goal[robot] = goal  # a failed goal leaves the robot's old goal in force
         return self._adopt(robot, "plan", path)
 
-    def _replan(self, robot: str, position: XY, avoid: np.ndarray, radius: Optional[float]) -> Outcome:
+    def _replan(self, robot: str, position: XY, avoid: np.ndarray, radius: Optional[float],
+                reason: str = "") -> Outcome:
+        closed = self._closed(robot)
         try:
             with self._lock:
                 goal = self._goal[robot]
-            new = self.planner.replan(robot, position, goal, avoid, radius)
+            new = self.planner.replan(robot, position, goal, avoid, radius, closed_xy=_points(closed))
         except (PlannerError, ValueError) as err:
             return self._failed(robot, "replan", err)
+        finally:
+            with self._lock:
+                self._forced.discard(robot)
         old = self.path(robot)
         if old is None:
             return self._adopt(robot, "replan", new)
+        through = self._through(old, position, closed)
+        if through:  # the old path never arrives: no comparison
+            outcome = self._adopt(robot, "replan", new)
+            why = reason or "its path runs through " + ", ".join(through)
+            return Outcome(robot, "replan", outcome.path, outcome.revision, reason=why)
         choice = self._choose(robot, old, new, position)
         if not choice.use_new:
             return Outcome(robot, "replan", old, self.revision(robot), rejected=True, choice=choice)
@@ -227,15 +357,21 @@ class FleetService:
         return Outcome(robot, "replan", outcome.path, outcome.revision, choice=choice)
 
     def _choose(self, robot: str, old: GlobalPath, new: GlobalPath, position: XY) -> TravelTimeChoice:
+        cfg = self.replan_config
         with self._lock:
             p = self._progress[robot]
             passed = p.passed_m
             elapsed = (p.last_s - p.since_s) if p.since_s is not None and p.last_s is not None else 0.0
-            end, t_opti = p.traj_end, p.traj_duration_s
+            fresh = p.traj is not None and (p.last_s is None or p.last_s - p.traj_s <= cfg.trajectory_timeout_s)
+            track = p.traj if fresh else np.array(p.history, dtype=float).reshape(-1, 3)
+        elapsed = max(elapsed, 0.0)
         remain = _remaining(old, position)
-        pred = max(remain - _remaining(old, end), 0.0) if end is not None else 0.0
-        return choose_path(passed, max(elapsed, 0.0), new.length_m, t_opti, remain, pred,
-                           v_ref_mps=self.v_ref_mps)
+        pred = min(cfg.lookahead_m, remain)
+        pace = _pace(old, track, 0.0 if fresh else 0.5 * cfg.pace_window_s)
+        if pace is None:  # nothing to tell the pace: the mean speed (neither path favoured)
+            pace = passed / elapsed if passed > 0 and elapsed > 0 else self.v_ref_mps
+        t_opti = min(pred / max(pace, 1e-3), cfg.t_opti_cap_s)
+        return choose_path(passed, elapsed, new.length_m, t_opti, remain, pred, v_ref_mps=self.v_ref_mps)
 
     def _adopt(self, robot: str, kind: str, path: GlobalPath) -> Outcome:
         with self._lock:
@@ -245,7 +381,31 @@ class FleetService:
             return Outcome(robot, kind, path, self._revision[robot])
 
 
+def _nearest(path: GlobalPath, xy: XY) -> int:
+    """Index of the path's sample nearest to ``xy``."""
+    return int(np.argmin(np.hypot(path.xy[:, 0] - xy[0], path.xy[:, 1] - xy[1])))
+
+
 def _remaining(path: GlobalPath, xy: XY) -> float:
     """The path's remaining length [m] from its sample nearest to ``xy``."""
-    i = int(np.argmin(np.hypot(path.xy[:, 0] - xy[0], path.xy[:, 1] - xy[1])))
-    return float(path.weight[i])
+    return float(path.weight[_nearest(path, xy)])
+
+
+def _pace(path: GlobalPath, track: np.ndarray, min_span_s: float) -> Optional[float]:
+    """Progress along ``path`` per second [m/s] from the first to the last row of ``track``.
+
+    ``track`` holds (t [s], x, y [m]) rows (a local trajectory, or a state history);
+    None when it spans no time (or less than ``min_span_s``). Going backwards counts 0.
+    """
+    if len(track) < 2:
+        return None
+    span = float(track[-1, 0] - track[0, 0])
+    if span <= 0 or span < min_span_s:
+        return None
+    progress = _remaining(path, tuple(track[0, 1:])) - _remaining(path, tuple(track[-1, 1:]))
+    return max(progress, 0.0) / span
+
+
+def _points(blockers: Dict[str, XY]) -> np.ndarray:
+    """float (k, 2) positions [m] of the blockers."""
+    return np.array(list(blockers.values()), dtype=float).reshape(-1, 2)

@@ -31,7 +31,7 @@ from ..gridmap import GridMap
 from .ags import GridSearch, augmented_search, coarsen_cost, coarsen_min
 from .config import GlobalPlannerConfig
 from .nurbs import GridChecker, fit_path, key_indices
-from .replanning import avoid_cost
+from .replanning import avoid_cost, closed_discs
 
 PoseLike = Union[Sequence[float], np.ndarray]
 
@@ -192,7 +192,9 @@ class GlobalPlanner:
 
     def replan(self, robot: str, position: PoseLike, goal: PoseLike,
                avoid_xy: Optional[np.ndarray] = None,
-               region_radius_m: Optional[float] = None) -> GlobalPath:
+               region_radius_m: Optional[float] = None,
+               closed_xy: Optional[np.ndarray] = None,
+               closed_radius_m: Optional[float] = None) -> GlobalPath:
         """Algorithm 3's search: plan from ``position`` with the regions around ``avoid_xy`` avoided.
 
         Args:
@@ -201,10 +203,15 @@ class GlobalPlanner:
                 ``replan.region_cost`` (or are closed). The map is never changed:
                 the costs are a per-search copy, so nothing needs restoring.
             region_radius_m: radius of each region [m] (default ``replan.region_radius_m``).
+            closed_xy: float (k, 2) positions [m] of robots that will not move (blockers):
+                discs of ``closed_radius_m`` around them are closed in any mode, for the
+                search and the fit (``replanning.closed_discs``).
+            closed_radius_m: their radius [m] (default two robot radii plus
+                ``replan.blocker_margin_m``).
 
         Raises:
-            The errors of ``plan``; in ``closed`` mode NoPathFound when the regions
-            cut the robot off its goal.
+            The errors of ``plan``; NoPathFound when closed regions cut the robot off
+            its goal.
         """
         start_cell = self.end_cell(robot, "start", position)[0]
         goal_cell = self.end_cell(robot, "goal", goal)[0]
@@ -214,7 +221,21 @@ class GlobalPlanner:
                 raise ValueError(f"region_radius_m must be finite and >= 0, got {region_radius_m}")
             cfg = replace(cfg, region_radius_m=float(region_radius_m))
         cost = avoid_cost(self.map, self.grid.base_cost, avoid_xy, cfg, keep=(start_cell, goal_cell))
-        return self._plan(robot, position, goal, cost)
+        checker = self.checker
+        if closed_xy is not None and len(closed_xy):
+            closed_xy = np.asarray(closed_xy, dtype=float).reshape(-1, 2)
+            if not np.isfinite(closed_xy).all():
+                raise ValueError("closed_xy must be finite")
+            radius = self.blocker_radius_m if closed_radius_m is None else float(closed_radius_m)
+            mask = closed_discs(self.map, closed_xy, radius, _xy(position), _xy(goal))
+            cost[mask] = 0
+            checker = GridChecker(self.free & ~mask, self.map.world_to_cell, self.map.resolution)
+        return self._plan(robot, position, goal, cost, checker)
+
+    @property
+    def blocker_radius_m(self) -> float:
+        """Radius of the closed disc around a robot that will not move [m]."""
+        return 2.0 * self.config.robot_radius_m + self.config.replan.blocker_margin_m
 
     def plan_fleet(self, robots: Iterable) -> Dict[str, Union[GlobalPath, PlannerError]]:
         """Plan every robot; a robot that cannot be planned maps to its PlannerError.
@@ -243,11 +264,11 @@ class GlobalPlanner:
         return dict(zip(ids, results))
 
     def _plan(self, robot: str, start: PoseLike, goal: PoseLike,
-              cost: Optional[np.ndarray]) -> GlobalPath:
+              cost: Optional[np.ndarray], checker: Optional[GridChecker] = None) -> GlobalPath:
         t0 = time.perf_counter()
         start_cell, start_moved = self.end_cell(robot, "start", start)
         goal_cell, goal_moved = self.end_cell(robot, "goal", goal)
-        if not self.grid.connected(start_cell, goal_cell):
+        if not self.grid.connected(start_cell, goal_cell):  # the map alone cuts them apart
             raise NoPathFound(f"robot {robot}: goal cell {goal_cell} cannot be reached from start "
                               f"cell {start_cell}", robot=robot, cell=goal_cell)
         paths, orders = self._search(start_cell, goal_cell, cost)
@@ -264,7 +285,7 @@ class GlobalPlanner:
         if len(polyline) == 1:
             polyline = np.array([first, last])
         keys = key_indices(paths[-1], self.config.fit.key_tolerance_cells) if len(paths[-1]) > 1 else [0, 1]
-        curve = fit_path(polyline, keys, self.checker, self.config.fit,
+        curve = fit_path(polyline, keys, checker or self.checker, self.config.fit,
                          self.config.fit.check_step_cells * self.map.resolution, robot)
         xy, yaw, curvature, s = _join(curve, _xy(start) if start_moved else None,
                                       _xy(goal) if goal_moved else None, self.config.fit.sample_spacing_m)

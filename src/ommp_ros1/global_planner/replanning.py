@@ -7,6 +7,11 @@ robots will occupy in the coming horizon) into node costs for AGS: cells within
 in ``closed`` mode. The map itself is never modified, so "restoring the map" is
 implicit. ``GlobalPlanner.replan`` runs the search and the fit with these costs.
 
+``closed_discs`` closes discs around robots that will not move (``blockers``):
+always closed, whatever the mode, and checked by the fit as well as the search.
+A disc shrinks to leave the replanning robot room to leave where it stands, and
+a robot parked on the goal is not closed (no path can go round it).
+
 ``choose_path`` is the travel-time comparison ("path meritocracy"):
 v̄ = S_passed / T_elapsed, T_new = S_new / v̄, T_old = T_opti + (S_remain − S_pred) / v̄,
 and the new path is taken iff T_new < T_old.
@@ -55,6 +60,39 @@ def avoid_cost(grid_map: GridMap, base_cost: np.ndarray, avoid_xy: Optional[np.n
     mask &= cost > 0
     cost[mask] = 0 if cfg.mode == "closed" else np.maximum(cost[mask], int(round(cfg.region_cost)))
     return cost
+
+
+def closed_discs(grid_map: GridMap, centres: np.ndarray, radius_m: float, start_xy: Tuple[float, float],
+                 goal_xy: Tuple[float, float]) -> np.ndarray:
+    """bool (height, width) mask of the cells whose centres lie within the discs around ``centres``.
+
+    Args:
+        grid_map: the grid of the mask.
+        centres: float (k, 2) disc centres [m] (off-map ones mark nothing).
+        radius_m: the discs' radius [m].
+        start_xy: the replanning robot's position [m]: a disc is shrunk to 1.5 cells
+            less than its distance from it, so the robot's own cell stays joined to
+            the rest of the free space (it may stand closer than ``radius_m``).
+        goal_xy: a disc that holds the goal [m] is left out.
+    """
+    mask = np.zeros((grid_map.height, grid_map.width), dtype=bool)
+    res = grid_map.resolution
+    for cx, cy in np.asarray(centres, dtype=float).reshape(-1, 2):
+        if np.hypot(goal_xy[0] - cx, goal_xy[1] - cy) <= radius_m:
+            continue
+        r = min(radius_m, float(np.hypot(start_xy[0] - cx, start_xy[1] - cy)) - 1.5 * res)
+        if r <= 0:
+            continue
+        row, col = (int(v) for v in grid_map.world_to_cell(cx, cy))
+        reach = int(np.ceil(r / res)) + 1
+        r0, r1 = max(row - reach, 0), min(row + reach + 1, grid_map.height)
+        c0, c1 = max(col - reach, 0), min(col + reach + 1, grid_map.width)
+        if r0 >= r1 or c0 >= c1:
+            continue  # the disc lies off the map
+        rows, cols = np.mgrid[r0:r1, c0:c1]
+        x, y = grid_map.cell_to_world(rows, cols)
+        mask[r0:r1, c0:c1] |= np.hypot(x - cx, y - cy) <= r
+    return mask
 
 
 @dataclass(frozen=True)

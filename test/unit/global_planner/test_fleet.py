@@ -48,34 +48,73 @@ def test_new_goal_plans_from_the_latest_state_and_a_bad_goal_keeps_the_old_path(
     assert fleet.path("a") is a.path and np.allclose(a.path.xy[-1], (9.0, 2.6))
 
 
-def _drive(fleet, robot, xy, seconds):
-    for k, t in enumerate(np.linspace(0.0, seconds, len(xy))):
+def _drive(fleet, robot, xy, seconds, t0=0.0):
+    for k, t in enumerate(np.linspace(t0, t0 + seconds, len(xy))):
         fleet.update_state(robot, xy[k][0], xy[k][1], float(t))
 
 
-def test_replan_is_taken_when_the_old_path_means_waiting(fleet):
+def _trajectory(points, t0=0.0, seconds=1.5):
+    """A local trajectory through ``points`` [m] over ``seconds`` as (t, x, y) rows."""
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    return np.column_stack([np.linspace(t0, t0 + seconds, len(points)), points])
+
+
+# Robot a has driven 1.9 m of its path in 2 s (its 40th sample) towards the lower gap,
+# where BLOCKER stands; the detour by the upper gap is ~1.9 m longer than what remains.
+def _queued(fleet):
     old = fleet.path("a")
-    _drive(fleet, "a", old.xy[:21], 1.0)  # 20 steps of < 5 cm in 1 s
-    passed = np.linalg.norm(np.diff(old.xy[:21], axis=0), axis=1).sum()
-    here = tuple(old.xy[20])
-    fleet.update_local_trajectory("a", tuple(old.xy[30]), duration_s=8.0)  # 0.45 m in 8 s: stuck
+    _drive(fleet, "a", old.xy[:41], 2.0)
+    return old, tuple(old.xy[40])
+
+
+def test_replan_is_taken_when_the_local_plan_queues(fleet):
+    old, here = _queued(fleet)
+    passed = np.linalg.norm(np.diff(old.xy[:41], axis=0), axis=1).sum()
+    # the 1.5 s local plan stays where it is: it queues behind the blocker. With T_opti the
+    # plan's fixed 1.5 s the detour never won (T_old = 1.5 s + remain / v).
+    fleet.update_local_trajectory("a", _trajectory([here] * 16, 2.0), 2.0)
     fleet.replan("a", here, BLOCKER, 0.7)
     assert fleet.wait_idle()
     out = fleet.outcomes[-1]
     assert out.kind == "replan" and not out.rejected and out.error is None
-    assert out.choice.use_new and out.choice.mean_speed_mps == pytest.approx(passed / 1.0)
+    assert out.choice.use_new and out.choice.mean_speed_mps == pytest.approx(passed / 2.0)
+    assert out.path.length_m > old.weight[40] + 1.5  # it is a detour, and it is taken
     assert out.revision == 2 and fleet.path("a") is out.path
     assert np.linalg.norm(out.path.xy[:, None] - BLOCKER[None], axis=2).min() >= 0.65
 
 
-def test_replan_is_rejected_when_the_old_path_is_still_faster(fleet):
-    old = fleet.path("a")
-    _drive(fleet, "a", old.xy[:21], 1.0)
-    fleet.update_local_trajectory("a", tuple(old.xy[60]), duration_s=2.0)  # 1.8 m in 2 s: fine
-    fleet.replan("a", tuple(old.xy[20]), BLOCKER, 0.7)
+def test_replan_is_rejected_when_the_local_plan_keeps_its_pace(fleet):
+    old, here = _queued(fleet)
+    fleet.update_local_trajectory("a", _trajectory(old.xy[40:71], 2.0), 2.0)  # 1.5 m in 1.5 s
+    fleet.replan("a", here, BLOCKER, 0.7)
     assert fleet.wait_idle()
     out = fleet.outcomes[-1]
     assert out.rejected and not out.choice.use_new and out.revision == 1 and fleet.path("a") is old
+    assert out.choice.t_old_s == pytest.approx(old.weight[40] / out.choice.mean_speed_mps, rel=0.1)
+
+
+def test_without_a_fresh_trajectory_the_pace_is_the_recent_progress(fleet):
+    old, here = _queued(fleet)
+    # an old trajectory that made good progress is ignored (received 3 s before the last state)
+    fleet.update_local_trajectory("a", _trajectory(old.xy[40:71], 2.0), 2.0)
+    _drive(fleet, "a", [here] * 31, 3.0, t0=2.0)  # then 3 s standing still
+    fleet.replan("a", here, BLOCKER, 0.7)
+    assert fleet.wait_idle()
+    assert fleet.outcomes[-1].choice.use_new and fleet.revision("a") == 2
+
+
+def test_recent_progress_keeps_the_old_path():
+    outcomes = []
+    service = FleetService(GlobalPlanner(island_map()), ROBOTS[:1], outcomes.append)
+    service.start()
+    service.plan_all()
+    assert service.wait_idle()
+    old = service.path("a")
+    _drive(service, "a", old.xy[:41], 2.0)  # states only, never a trajectory
+    service.replan("a", tuple(old.xy[40]), BLOCKER, 0.7)
+    assert service.wait_idle()
+    service.stop()
+    assert outcomes[-1].rejected and service.path("a") is old
 
 
 def test_neighbours_nearest_first_with_distances(fleet):
