@@ -91,8 +91,24 @@ def moving_obstacles(msg: MovingObstacleArray) -> List[TrajectoryObstacle]:
     return out
 
 
+_STATUS = {"solved": LocalTrajectory.SOLVED, "fallback": LocalTrajectory.FALLBACK,
+           "braking": LocalTrajectory.BRAKING, "evading": LocalTrajectory.EVADING}
+
+
+def plan_status(status: str) -> int:
+    """A LocalPlan's status string as the message's constant (ValueError names an unknown one)."""
+    try:
+        return _STATUS[status]
+    except KeyError:
+        raise ValueError(f"local plan status {status!r} unknown; known: {', '.join(_STATUS)}") from None
+
+
 def plan_to_msg(plan: LocalPlan, robot_id: str, radius: float, frame_id: str) -> LocalTrajectory:
-    """A LocalPlan as the LocalTrajectory the neighbours read."""
+    """A LocalPlan as the LocalTrajectory the neighbours read, with its solve's figures.
+
+    The period figures (``cycle_time``, ``missed_periods``, ``period``) are the
+    node's, set by it just before publishing.
+    """
     msg = LocalTrajectory()
     msg.header.stamp = rospy.Time.from_sec(float(plan.times[0]))
     msg.header.frame_id = frame_id
@@ -101,6 +117,9 @@ def plan_to_msg(plan: LocalPlan, robot_id: str, radius: float, frame_id: str) ->
     msg.points = [TrajectoryPoint(t=float(t) - t0, x=float(q[0]), y=float(q[1]), theta=float(q[4]),
                                   v_right=float(q[2]), v_left=float(q[3]))
                   for t, q in zip(plan.times, plan.states)]
+    msg.status, msg.solver = plan_status(plan.status), str(plan.solver)
+    msg.solver_status = str(plan.extra.get("status", ""))
+    msg.solve_time, msg.cpu_time = float(plan.solve_time_s), float(plan.extra.get("cpu_s", 0.0))
     return msg
 
 

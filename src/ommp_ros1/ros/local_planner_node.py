@@ -17,7 +17,10 @@ Priority beyond the paper: a neighbour that is not on a solved plan (its state i
     STOPPED or FAILED, or older than ~odom_timeout) outranks this robot whatever
     the weights, on its last trajectory, or still at its state's pose if it
     stopped publishing trajectories; an unresponsive robot is a still obstacle.
-Publishes: ``local_trajectory`` (LocalTrajectory, 20 Hz), ``state`` (RobotState, 20 Hz),
+Publishes: ``local_trajectory`` (LocalTrajectory, 20 Hz, with the solve's figures: status,
+    solver, NLP wall and CPU time, and the period's: ``cycle_time`` from the period's
+    scheduled start to publication, ``missed_periods`` without a solve; see PeriodClock),
+    ``state`` (RobotState, 20 Hz),
     ``replan_request`` (ReplanRequest, when the trigger rises), ``wheel_cmd``
     (WheelCommand, 200 Hz). A bad configuration ends the node with a fatal log and
     exit status 1; a bad input message is logged (throttled) and the robot stops.
@@ -25,6 +28,7 @@ Publishes: ``local_trajectory`` (LocalTrajectory, 20 Hz), ``state`` (RobotState,
 from __future__ import annotations
 
 import threading
+import time
 from typing import Dict, Optional
 
 import numpy as np
@@ -44,6 +48,40 @@ from .local_planner_conv import (moving_obstacles, names, neighbour_obstacle, od
 
 
 _GOAL_TOL_M = 0.1  # ARRIVED: this close to the path's end [m], and at rest
+
+
+class PeriodClock:
+    """The solve timer's schedule, to tell a solve published within its period from a late one.
+
+    rospy's Timer runs a late callback at once and, more than two periods behind,
+    restarts its grid from now; this clock follows it: a period's scheduled start
+    is one period after the previous one, unless the callback began earlier than
+    that (then the grid moves to it) or a whole period later (then the periods in
+    between had no solve: they are counted as missed and the grid restarts).
+    Times are monotonic seconds.
+    """
+
+    def __init__(self, period_s: float) -> None:
+        self.period = float(period_s)
+        self._due: Optional[float] = None
+        self._missed = 0
+
+    def start(self, now: float) -> float:
+        """A solve period's callback begins at ``now``: its scheduled start [s]."""
+        behind = None if self._due is None else now - self._due
+        if behind is not None and 0.0 <= behind < self.period:
+            due = self._due
+        else:
+            if behind is not None and behind >= self.period:
+                self._missed += int(behind // self.period)
+            due = now
+        self._due = due + self.period
+        return due
+
+    def take_missed(self) -> int:
+        """Periods without a solve since the last call."""
+        missed, self._missed = self._missed, 0
+        return missed
 
 
 class LocalPlannerNode:
@@ -72,6 +110,7 @@ class LocalPlannerNode:
         self.source = WheelCommandSource(config)
         self.stopped_reason = ""
         self.replan_sent_for = -1
+        self.clock = PeriodClock(1.0 / config.horizon.solve_hz)
         self.pub_traj = rospy.Publisher("local_trajectory", LocalTrajectory, queue_size=1)
         self.pub_state = rospy.Publisher("state", RobotState, queue_size=1)
         self.pub_replan = rospy.Publisher("replan_request", ReplanRequest, queue_size=1)
@@ -168,6 +207,7 @@ class LocalPlannerNode:
         return ""
 
     def solve(self, _event=None) -> None:
+        due = self.clock.start(time.monotonic())
         now = rospy.get_time()
         with self.lock:
             reason = self.stale(now)
@@ -194,7 +234,10 @@ class LocalPlannerNode:
             return
         self.stopped_reason = ""
         self.source.set_plan(plan)
-        self.pub_traj.publish(plan_to_msg(plan, self.robot_id, self.config.model.robot_radius_m, self.frame_id))
+        msg = plan_to_msg(plan, self.robot_id, self.config.model.robot_radius_m, self.frame_id)
+        msg.period, msg.missed_periods = self.clock.period, self.clock.take_missed()
+        msg.cycle_time = time.monotonic() - due  # the plan is out now: what its neighbours wait for
+        self.pub_traj.publish(msg)
         self.publish_state(state, plan.weight, plan.replan, self.status_of(plan, state, reference), plan.reason)
         if plan.replan and path is not None and self.replan_sent_for != path.revision:
             self.replan_sent_for = path.revision
