@@ -31,7 +31,8 @@ class Fixture:
 
     def __init__(self):
         self.diag, self.pose, self.odom = {}, None, None
-        self.name = f"{rospy.get_namespace().strip('/')} base_driver"
+        self.hardware = {}  # every status name seen on /diagnostics -> its hardware_id
+        self.name = rospy.get_namespace() + "base_driver"  # the driver node's name
         rospy.Subscriber("/diagnostics", DiagnosticArray, self._on_diag)
         rospy.Subscriber("true_pose", PoseStamped, lambda m: setattr(self, "pose", m))
         rospy.Subscriber("odom", Odometry, lambda m: setattr(self, "odom", m))
@@ -39,6 +40,7 @@ class Fixture:
 
     def _on_diag(self, msg):
         for status in msg.status:
+            self.hardware[status.name] = status.hardware_id
             if status.name == self.name:
                 self.diag = dict((kv.key, kv.value) for kv in status.values)
                 self.diag["_level"], self.diag["_message"] = status.level, status.message
@@ -101,6 +103,14 @@ class MotionTest(unittest.TestCase):
         self.assertLess(math.hypot(x1 - x0, y1 - y0) / (time.monotonic() - t0), 0.01)
         f.wait(lambda: f.diag.get("cmd_timed_out") == "True", 2.0, "cmd_timed_out in diagnostics")
         self.assertEqual(f.diag["state"], "running")
+
+
+    def test_3_each_driver_has_its_own_status(self):
+        f = FIXTURE
+        names = ("/r0/base_driver", "/r1/base_driver")
+        f.wait(lambda: all(n in f.hardware for n in names), 5.0, f"statuses {names}")
+        self.assertEqual(f.hardware["/r0/base_driver"], "scout_mini on socketcand r0@127.0.0.1:29611")
+        self.assertEqual(f.hardware["/r1/base_driver"], "scout_mini on socketcand r1@127.0.0.1:29611")
 
 
 class FaultTest(unittest.TestCase):

@@ -12,7 +12,9 @@ Parameters (private):
     ~publish_tf (bool, true): broadcast ``<prefix>/odom -> <prefix>/base_link``.
     ~odom_rate (float, 50) and ~diagnostics_rate (float, 1): publication rates [Hz].
 Subscribes: ``wheel_cmd`` (ommp_ros1/WheelCommand, 200 Hz from the local planner).
-Publishes: ``odom`` (nav_msgs/Odometry), tf, ``/diagnostics`` (diagnostic_msgs/DiagnosticArray).
+Publishes: ``odom`` (nav_msgs/Odometry), tf, ``/diagnostics`` (diagnostic_msgs/DiagnosticArray):
+    one status named after the node (``/<ns><id>/base_driver``, unique on a master, so a
+    fleet's drivers are told apart), hardware_id ``<model> on <bus>``.
 A bus that never appears or a bad parameter ends the node with a fatal log and exit
 status 1. On shutdown the driver sends zero speed, then standby.
 """
@@ -77,18 +79,18 @@ def main() -> None:
         bus.shutdown()
 
     rospy.on_shutdown(shutdown)
-    _Adapter(driver, describe(params)).spin()
+    _Adapter(driver, f"{config.model} on {describe(params)}").spin()
 
 
 class _Adapter:
     """Wires one :class:`BaseDriver` to topics, tf and diagnostics."""
 
-    def __init__(self, driver: BaseDriver, bus_name: str) -> None:
+    def __init__(self, driver: BaseDriver, hardware_id: str) -> None:
         self._driver = driver
-        self._bus_name = bus_name
+        self._hardware_id = hardware_id
         prefix = frame_prefix()
         self._odom_frame, self._base_frame = prefixed(prefix, "odom"), prefixed(prefix, "base_link")
-        self._name = f"{prefix or rospy.get_name()} base_driver"
+        self._name = rospy.get_name()  # carries the fleet and robot namespaces: /fleet_a/r0/base_driver
         self._odom_pub = rospy.Publisher("odom", Odometry, queue_size=10)
         self._diag_pub = rospy.Publisher("/diagnostics", DiagnosticArray, queue_size=10)
         self._tf = tf2_ros.TransformBroadcaster() if rospy.get_param("~publish_tf", True) else None
@@ -101,7 +103,7 @@ class _Adapter:
         rospy.Timer(rospy.Duration(1.0 / float(rospy.get_param("~diagnostics_rate", 1.0))), self._publish_diag)
 
     def spin(self) -> None:
-        rospy.loginfo("base_driver: %s, frames %s -> %s", self._bus_name, self._odom_frame, self._base_frame)
+        rospy.loginfo("base_driver: %s, frames %s -> %s", self._hardware_id, self._odom_frame, self._base_frame)
         rospy.spin()
 
     def _on_wheel_cmd(self, msg: WheelCommand) -> None:
@@ -137,7 +139,7 @@ class _Adapter:
     def _publish_diag(self, _event) -> None:
         array = DiagnosticArray()
         array.header.stamp = rospy.Time.now()
-        array.status = [diagnostic_status(self._driver.status(), self._name, self._bus_name)]
+        array.status = [diagnostic_status(self._driver.status(), self._name, self._hardware_id)]
         self._diag_pub.publish(array)
 
 
