@@ -13,8 +13,13 @@ What is read, per robot ``<ns><id>/`` of one fleet namespace ``<ns>``:
 (planned length, replans taken) and ``local_trajectory`` (the robot radius);
 ``<ns>map`` gives the map when no scenario is named. Time 0 is the first
 ``weighted_path`` of the fleet (when paths exist), as in the simulator.
-A bag carries no solver timings or fallbacks, so ``solve_ms`` is all null and
-``fallbacks`` is null. The base drivers' ``/diagnostics`` frame rates (e.g. the
+``local_trajectory`` also carries each solve's figures (status, NLP wall and CPU
+time, the period and whether the plan was published within it): summary.json's
+``solve_ms`` (NLP wall time, as in the simulator) and ``fallbacks`` (plans not
+solved) come from them, and ``solves.json`` has the period figures, fleet-wide and
+per robot (:func:`solve_figures`). A bag recorded before those fields existed is
+read with its own message definitions; its ``solve_ms`` is all null and
+``fallbacks`` null. The base drivers' ``/diagnostics`` frame rates (e.g. the
 0x111 command stream) go to ``bus_rates.json``: per robot, the median of each rate.
 """
 from __future__ import annotations
@@ -32,7 +37,7 @@ from .errors import OmmpError
 from .geometry import Pose2D
 from .gridmap import GridMap
 from .scenario import RobotSpec, Scenario
-from .sim.metrics import SafetyMonitor, build_summary, polyline_length
+from .sim.metrics import SafetyMonitor, build_summary, polyline_length, quantiles_ms
 from .sim.output import TrajectoryWriter, prepare, write_summary
 
 SAMPLE_S = 0.05  # trajectories.csv spacing [s] (the simulator's)
@@ -40,6 +45,7 @@ SAFETY_S = 0.01  # separation / contact checks between samples [s]
 STALL_S = 10.0  # not arrived and not moved for this long at the end: a deadlock [s]
 STALL_M = 0.05  # "not moved": less than this [m]
 ARRIVED = 3  # RobotState.ARRIVED
+PLAN_STATUS = ("solved", "fallback", "braking", "evading")  # LocalTrajectory.status 0, 1, 2, 3
 MSG_DIR = Path(__file__).resolve().parents[2] / "msg"
 
 
@@ -60,6 +66,19 @@ def typestore(msg_dir: Optional[Path] = None):
         types.update(get_types_from_msg(path.read_text(encoding="utf-8"), f"ommp_ros1/msg/{path.stem}"))
     store.register(types)
     return store
+
+
+def _decoder(store, conn, cache: Dict[str, object]):
+    """The typestore that reads ``conn``: ours, or one with the bag's own definitions when
+    the recorded type differs from ours (a bag written before a message gained fields)."""
+    if store.generate_msgdef(conn.msgtype)[1] == conn.digest:
+        return store
+    if conn.digest not in cache:
+        from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+        old = get_typestore(Stores.ROS1_NOETIC)
+        old.register(get_types_from_msg(conn.msgdef.data, conn.msgtype))
+        cache[conn.digest] = old
+    return cache[conn.digest]
 
 
 def _open(bag: str | Path):
@@ -123,7 +142,9 @@ class RobotTrack:
     arrived_t: Optional[float] = None
     paths: List[Tuple[float, int, bool, np.ndarray]] = field(default_factory=list)  # t, rev, replanned, xy
     radius: Optional[float] = None
-    rates: Dict[str, List[float]] = field(default_factory=dict)  # driver diagnostics rate_0x... [Hz]
+    rates: Dict[str, List[Tuple[float, float]]] = field(default_factory=dict)  # rate_0x...: (t, Hz)
+    # per solve: stamp [s], status, NLP wall [s], CPU [s], cycle [s], missed periods, period [s]
+    solves: List[Tuple[float, int, float, float, float, int, float]] = field(default_factory=list)
 
 
 @dataclass
@@ -162,28 +183,82 @@ def _take(track: RobotTrack, kind: str, t: float, msg) -> None:
         xy = np.array([[p.pose.position.x, p.pose.position.y] for p in msg.path.poses]).reshape(-1, 2)
         if not track.paths or track.paths[-1][1] != msg.revision:
             track.paths.append((t, int(msg.revision), bool(msg.replanned), xy))
-    elif kind == "local_trajectory" and msg.radius > 0.0:
-        track.radius = float(msg.radius)
+    elif kind == "local_trajectory":
+        if msg.radius > 0.0:
+            track.radius = float(msg.radius)
+        if hasattr(msg, "cycle_time"):  # absent from bags recorded before the solve figures
+            track.solves.append((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, int(msg.status),
+                                 msg.solve_time, msg.cpu_time, msg.cycle_time, int(msg.missed_periods),
+                                 msg.period))
 
 
-def _take_rates(tracks: Dict[str, RobotTrack], msg) -> None:
-    """The frame rates a base driver reports (status ``<id> base_driver``, keys ``rate_0x...``)."""
+def driver_robot(name: str, ns: str) -> str:
+    """The robot id of a base driver's DiagnosticStatus ``name`` in fleet ``ns`` ('' if none).
+
+    The driver names its status after its node, ``<ns><id>/base_driver``; bags
+    recorded before that have ``<id> base_driver`` (no namespace).
+    """
+    if name.endswith("/base_driver"):
+        parent, _, rid = name[:-len("/base_driver")].rpartition("/")
+        return rid if parent + "/" == ns else ""
+    return name[:-len(" base_driver")] if name.endswith(" base_driver") else ""
+
+
+def _take_rates(tracks: Dict[str, RobotTrack], ns: str, t: float, msg) -> None:
+    """The frame rates a base driver reports (keys ``rate_0x...``), at bag time ``t`` [s]."""
     for status in msg.status:
-        rid = status.name[:-len(" base_driver")] if status.name.endswith(" base_driver") else ""
+        rid = driver_robot(status.name, ns)
         if rid not in tracks:
             continue
         for kv in status.values:
             if kv.key.startswith("rate_0x"):
                 try:
-                    tracks[rid].rates.setdefault(kv.key, []).append(float(kv.value))
+                    tracks[rid].rates.setdefault(kv.key, []).append((t, float(kv.value)))
                 except ValueError:
                     continue
 
 
 def bus_rates(data: BagData) -> Dict[str, Dict[str, float]]:
     """Per robot, the median of every frame rate its driver reported [Hz] (e.g. rate_0x111_hz)."""
-    return {t.id: {k: round(float(np.median(v)), 2) for k, v in sorted(t.rates.items())}
+    return {t.id: {k: round(float(np.median([hz for _, hz in v])), 2) for k, v in sorted(t.rates.items())}
             for t in data.robots if t.rates}
+
+
+def _share(on_time: int, periods: int) -> Optional[float]:
+    return round(on_time / periods, 5) if periods else None
+
+
+def _solve_block(rows: np.ndarray) -> Dict[str, object]:
+    """Figures of solves ``rows`` (columns as RobotTrack.solves); see solve_figures."""
+    late = rows[:, 4] > rows[:, 6] + 1e-9
+    missed = int(rows[:, 5].sum())
+    return {"solves": int(len(rows)), "late": int(late.sum()), "missed_periods": missed,
+            "within_period": _share(int((~late).sum()), len(rows) + missed),
+            "fallbacks": int((rows[:, 1] != 0).sum()),
+            "solve_ms": quantiles_ms(rows[:, 2]), "cpu_ms": quantiles_ms(rows[:, 3]),
+            "cycle_ms": quantiles_ms(rows[:, 4])}
+
+
+def solve_figures(data: BagData, start_s: float = -math.inf, end_s: float = math.inf) -> Optional[dict]:
+    """The local planners' period figures of solves stamped in [start_s, end_s] (bag time [s]).
+
+    A solve is on time when its plan was published within its period (``cycle_time
+    <= period``); ``within_period`` is the share of on-time solves among all the
+    periods: solves plus ``missed_periods`` (periods in which no solve started).
+    ``fallbacks`` counts plans not solved (fallback, braking, evading), ``statuses``
+    each kind; ``solve_ms`` is the NLP wall time, ``cpu_ms`` its CPU time, ``cycle_ms``
+    the time from the period's scheduled start to publication. Fleet-wide figures,
+    then ``robots`` per robot. None if the bag has no solve figures.
+    """
+    per = {t.id: np.array([r for r in t.solves if start_s <= r[0] <= end_s], dtype=float).reshape(-1, 7)
+           for t in data.robots}
+    if not any(len(rows) for rows in per.values()):
+        return None
+    rows = np.concatenate([r for r in per.values() if len(r)])
+    out = {"period_ms": round(float(np.median(rows[:, 6])) * 1e3, 3), **_solve_block(rows)}
+    out["statuses"] = {name: int((rows[:, 1] == k).sum()) for k, name in enumerate(PLAN_STATUS)}
+    out["robots"] = {rid: _solve_block(r) for rid, r in per.items() if len(r)}
+    return out
 
 
 def read_bag(bag: str | Path, ns: Optional[str] = None) -> BagData:
@@ -209,13 +284,15 @@ def read_bag(bag: str | Path, ns: Optional[str] = None) -> BagData:
             elif conn.topic == "/diagnostics" and conn.msgtype == "diagnostic_msgs/msg/DiagnosticArray":
                 wanted[conn.id] = (None, "diagnostics")
         conns = [c for c in reader.connections if c.id in wanted]
+        cache: Dict[str, object] = {}
+        stores = {c.id: _decoder(store, c, cache) for c in conns}
         for conn, stamp, raw in reader.messages(connections=conns):
-            msg = store.deserialize_ros1(raw, conn.msgtype)
+            msg = stores[conn.id].deserialize_ros1(raw, conn.msgtype)
             track, kind = wanted[conn.id]
             if kind == "map":
                 grid = _grid(msg, f"{bag}:{conn.topic}")
             elif kind == "diagnostics":
-                _take_rates(tracks, msg)
+                _take_rates(tracks, ns, stamp * 1e-9, msg)
             else:
                 _take(track, kind, stamp * 1e-9, msg)
         start, end = reader.start_time * 1e-9, reader.end_time * 1e-9
@@ -232,8 +309,8 @@ class BagRobot:
     arrived_at: Optional[float]
     path_length_m: Optional[float]
     replans: int
-    solve_s: List[float] = field(default_factory=list)
-    fallbacks: int = 0  # unknown from a bag; the summary writes null
+    solve_s: List[float] = field(default_factory=list)  # NLP wall times [s] (none in an old bag)
+    fallbacks: int = 0  # plans not solved
 
     @property
     def id(self) -> str:
@@ -318,7 +395,8 @@ def build_run(data: BagData, scenario: Optional[Scenario] = None) -> BagRun:
         arrived.append(at)
         length = polyline_length(track.paths[0][3]) if track.paths else None
         replans = sum(1 for _, _, replanned, _ in track.paths[1:] if replanned)
-        robots.append(BagRobot(_spec(track, states[:, i], specs.get(track.id)), at, length, replans))
+        robots.append(BagRobot(_spec(track, states[:, i], specs.get(track.id)), at, length, replans,
+                               [r[2] for r in track.solves], sum(1 for r in track.solves if r[1] != 0)))
     safety = SafetyMonitor([t.id for t in data.robots], radius, grid)
     separation = _check(safety, data, times)
     name = scenario.name if scenario else Path(data.path).stem
@@ -363,14 +441,18 @@ def write_report(bag: str | Path, out_dir: str | Path, ns: Optional[str] = None,
     finally:
         writer.close()
     summary = build_summary(run, wall_s=run.wall_s)
-    summary["fallbacks"] = None  # not in a bag (sum over robots would be a type error)
+    solves = solve_figures(data)
+    if solves is None:
+        summary["fallbacks"] = None  # a bag from before the solve figures: unknown, not 0
     write_summary(out / "summary.json", summary)
+    with open(out / "solves.json", "w", encoding="utf-8") as stream:
+        json.dump(solves, stream, indent=2)
     if plots:
         from .sim.plots import write_all
         write_all(run, out)
     rates = bus_rates(data)
     with open(out / "bus_rates.json", "w", encoding="utf-8") as stream:
         json.dump(rates, stream, indent=2)
-    summary["bus_rates"] = rates
+    summary["bus_rates"], summary["solves"] = rates, solves
     summary["report_s"] = round(time.perf_counter() - wall, 3)
     return summary

@@ -4,18 +4,41 @@ from __future__ import annotations
 import csv
 import json
 import math
+import tempfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from ommp_ros1.cli import main as cli_main
-from ommp_ros1.report import BagError, bag_fleet, read_bag, typestore, write_report
+from ommp_ros1.report import (MSG_DIR, BagError, bag_fleet, driver_robot, read_bag, solve_figures, typestore,
+                              write_report)
 from ommp_ros1.sim.output import HEADER, ROBOT_KEYS, SUMMARY_KEYS
 
 rosbag1 = pytest.importorskip("rosbags.rosbag1")
 STORE = typestore()
 T = STORE.types
+# LocalTrajectory as recorded before it carried the solve figures (commit 318c230)
+OLD_TRAJECTORY = """std_msgs/Header header
+string robot_id
+float64 weight
+float64 radius
+ommp_ros1/TrajectoryPoint[] points
+"""
+PERIOD_S = 0.05
+
+
+def old_store():
+    """A typestore with the old LocalTrajectory (and today's other messages)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        for path in MSG_DIR.glob("*.msg"):
+            (Path(tmp) / path.name).write_text(path.read_text())
+        (Path(tmp) / "LocalTrajectory.msg").write_text(OLD_TRAJECTORY)
+        return typestore(Path(tmp))
+
+
+OLD_STORE = old_store()
+OLD_T = OLD_STORE.types
 
 
 def _header(t: float, frame: str = "map"):
@@ -54,9 +77,25 @@ def _path(t, rid, xy, revision, replanned):
                                            weight=np.zeros(len(xy)), curvature=np.zeros(len(xy)))
 
 
-def _trajectory(t, rid, radius):
-    return T["ommp_ros1/msg/LocalTrajectory"](header=_header(t), robot_id=rid, weight=0.0,
-                                              radius=radius, points=[])
+def _trajectory(t, rid, radius, solve=None):
+    """``solve``: (status, NLP wall [s], cycle [s], missed periods); None: the old message."""
+    if solve is None:
+        return OLD_T["ommp_ros1/msg/LocalTrajectory"](header=_header(t), robot_id=rid, weight=0.0,
+                                                      radius=radius, points=[])
+    status, wall, cycle, missed = solve
+    return T["ommp_ros1/msg/LocalTrajectory"](
+        header=_header(t), robot_id=rid, weight=0.0, radius=radius, points=[], status=status,
+        solver="fatrop", solver_status="1", solve_time=wall, cpu_time=0.5 * wall, cycle_time=cycle,
+        missed_periods=missed, period=PERIOD_S)
+
+
+def solve_plan(rid: str, k: int):
+    """Solve k (of 60, 20 Hz) of a robot: r0 always solves, 2-8 ms, late at k = 10 and 20, one missed
+    period before k = 30; r1 takes 4 ms, falls back at k = 5 and brakes at k = 6."""
+    if rid == "r0":
+        wall = 0.002 + 0.0001 * k
+        return 0, wall, (0.06 if k in (10, 20) else wall + 0.001), int(k == 30)
+    return {5: 1, 6: 2}.get(k, 0), 0.004, 0.005, 0
 
 
 def _diagnostics(t, name, rate):
@@ -69,24 +108,28 @@ def _diagnostics(t, name, rate):
 
 
 def write_bag(path: Path, ns: str = "/fa/", gap_m: float = 1.0, state_offset_m: float = 0.0,
-              with_map: bool = True, t_start: float = 100.0) -> Path:
+              with_map: bool = True, t_start: float = 100.0, solves: bool = True,
+              driver_names=("r0 base_driver", "elsewhere base_driver")) -> Path:
     """Two robots driving towards each other along y = 2 at 1 m/s from t_start + 1 s; they stop
     ``gap_m`` apart, r0 reports ARRIVED at t_start + 4 s, r1 never does; r1 replans once.
-    ``state_offset_m`` shifts the state poses off the true poses (odometry drift)."""
+    ``state_offset_m`` shifts the state poses off the true poses (odometry drift). With
+    ``solves`` both publish local trajectories at 20 Hz from t_start + 1.01 s (see solve_plan),
+    else r1 publishes one in the old message. ``driver_names``: r0's driver status, another's."""
     writer = rosbag1.Writer(path)
     writer.open()
     conns = {}
 
     def put(topic, msg, t):
+        store = STORE if msg.__class__ is T.get(msg.__msgtype__) else OLD_STORE
         if topic not in conns:
-            conns[topic] = writer.add_connection(topic, msg.__msgtype__, typestore=STORE)
-        writer.write(conns[topic], int(round(t * 1e9)), STORE.serialize_ros1(msg, msg.__msgtype__))
+            conns[topic] = writer.add_connection(topic, msg.__msgtype__, typestore=store)
+        writer.write(conns[topic], int(round(t * 1e9)), store.serialize_ros1(msg, msg.__msgtype__))
 
     if with_map:
         put(ns + "map", _grid(t_start), t_start)
     for k, rate in enumerate((0.0, 199.0, 200.0, 201.0)):  # r0's driver; the first before it ran
-        put("/diagnostics", _diagnostics(t_start + k, "r0 base_driver", rate), t_start + k)
-    put("/diagnostics", _diagnostics(t_start, "elsewhere base_driver", 5.0), t_start)
+        put("/diagnostics", _diagnostics(t_start + k, driver_names[0], rate), t_start + k)
+    put("/diagnostics", _diagnostics(t_start, driver_names[1], 5.0), t_start)
     stop = 0.5 * (6.0 - gap_m)  # each robot's travel [m]: 2 -> 2+stop and 8 -> 8-stop
     put(ns + "r0/weighted_path", _path(t_start + 1.0, "r0", [(2.0, 2.0), (2.0 + stop, 2.0)], 1, False),
         t_start + 1.0)
@@ -94,7 +137,12 @@ def write_bag(path: Path, ns: str = "/fa/", gap_m: float = 1.0, state_offset_m: 
                                        False), t_start + 1.0)
     put(ns + "r1/weighted_path", _path(t_start + 2.0, "r1", [(7.0, 2.0), (8.0 - stop, 2.0)], 2, True),
         t_start + 2.0)
-    put(ns + "r1/local_trajectory", _trajectory(t_start + 1.0, "r1", 0.4), t_start + 1.0)
+    if not solves:
+        put(ns + "r1/local_trajectory", _trajectory(t_start + 1.0, "r1", 0.4), t_start + 1.0)
+    for k in range(60 if solves else 0):
+        t = t_start + 1.01 + k * PERIOD_S
+        for rid in ("r0", "r1"):
+            put(ns + rid + "/local_trajectory", _trajectory(t, rid, 0.4, solve_plan(rid, k)), t + 0.005)
     for k in range(0, 601):  # 0 .. 6 s at 100 Hz
         t = t_start + k * 0.01
         travel = min(max(t - t_start - 1.0, 0.0), stop)
@@ -153,12 +201,61 @@ def test_summary_has_the_simulators_keys_and_the_runs_figures(bag, tmp_path):
     assert summary["robot_radius"] == pytest.approx(0.4)  # from the local trajectory
     assert summary["min_separation_m"] == pytest.approx(1.0, abs=0.01)
     assert summary["collisions"] == 0
-    assert summary["solve_ms"] == {"median": None, "p95": None, "max": None}
-    assert summary["fallbacks"] is None
+    walls = [solve_plan(rid, k)[1] for rid in ("r0", "r1") for k in range(60)]
+    assert summary["solve_ms"] == {"median": pytest.approx(np.median(walls) * 1e3, abs=1e-3),
+                                   "p95": pytest.approx(np.percentile(walls, 95) * 1e3, abs=1e-3),
+                                   "max": pytest.approx(7.9, abs=1e-3)}
+    assert summary["fallbacks"] == 2  # r1's fallback and braking plans
     assert summary["wall_s"] == pytest.approx(6.0, abs=0.01)
     assert summary["map"].endswith("run.bag:/fa/map")
     rates = json.loads((tmp_path / "out" / "bus_rates.json").read_text())
     assert rates == {"r0": {"rate_0x111_hz": pytest.approx(199.5)}}  # median; other fleets ignored
+
+
+def test_solves_json_has_the_period_figures_fleet_wide_and_per_robot(bag, tmp_path):
+    summary = write_report(bag, tmp_path / "out", plots=False)
+    solves = json.loads((tmp_path / "out" / "solves.json").read_text())
+    assert solves == summary["solves"]
+    assert solves["period_ms"] == pytest.approx(50.0)
+    # 120 solves, 2 published after their period, 1 period without a solve
+    assert (solves["solves"], solves["late"], solves["missed_periods"]) == (120, 2, 1)
+    assert solves["within_period"] == pytest.approx(118 / 121, abs=1e-5)
+    assert solves["statuses"] == {"solved": 118, "fallback": 1, "braking": 1, "evading": 0}
+    r0, r1 = solves["robots"]["r0"], solves["robots"]["r1"]
+    assert (r0["fallbacks"], r1["fallbacks"]) == (0, 2)
+    assert r0["within_period"] == pytest.approx(58 / 61, abs=1e-5) and r1["within_period"] == 1.0
+    assert r0["cycle_ms"]["max"] == pytest.approx(60.0) and r1["cpu_ms"]["median"] == pytest.approx(2.0)
+    assert solves["solve_ms"] == summary["solve_ms"]
+
+
+def test_solve_figures_keep_a_time_window(bag):
+    data = read_bag(bag)
+    first = solve_figures(data, 101.0, 101.0 + 9.5 * PERIOD_S)  # solves 0 .. 9 of each robot
+    assert (first["solves"], first["late"], first["fallbacks"]) == (20, 0, 2)
+    assert first["within_period"] == 1.0
+    assert solve_figures(data, 200.0, 300.0) is None  # no solve in it
+
+
+def test_a_bag_from_before_the_solve_figures_still_reads(tmp_path):
+    bag = write_bag(tmp_path / "old.bag", solves=False)
+    summary = write_report(bag, tmp_path / "out", plots=False)
+    assert summary["solve_ms"] == {"median": None, "p95": None, "max": None}
+    assert summary["fallbacks"] is None and summary["solves"] is None
+    assert json.loads((tmp_path / "out" / "solves.json").read_text()) is None
+    assert summary["robot_radius"] == pytest.approx(0.4)  # the old local trajectory was decoded
+
+
+def test_driver_statuses_are_told_apart_by_namespace(tmp_path):
+    assert driver_robot("/fa/r0/base_driver", "/fa/") == "r0"
+    assert driver_robot("/r0/base_driver", "/") == "r0"
+    assert driver_robot("/fb/r0/base_driver", "/fa/") == ""  # another fleet's r0
+    assert driver_robot("/fa/r0/base_driver", "/") == ""
+    assert driver_robot("r0 base_driver", "/fa/") == "r0"  # bags from before the namespaced name
+    assert driver_robot("fleet_spawner: /fa/r0", "/fa/") == ""
+    bag = write_bag(tmp_path / "ns.bag", driver_names=("/fa/r0/base_driver", "/fb/r0/base_driver"))
+    write_report(bag, tmp_path / "out", plots=False)
+    rates = json.loads((tmp_path / "out" / "bus_rates.json").read_text())
+    assert rates == {"r0": {"rate_0x111_hz": pytest.approx(199.5)}}  # /fb/'s r0 (5 Hz) left out
 
 
 def test_robots_closer_than_two_radii_are_a_collision(tmp_path):
