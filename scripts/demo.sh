@@ -128,15 +128,31 @@ grep -E "fleet_spawner: robot|did not come up" "$out/launch.log" | sed 's/^/[dem
 say "report of $out/fleet.bag"
 .venv/bin/python -m ommp_ros1 report "$out/fleet.bag" --out "$out/report" \
   --scenario "$scenario" --robots-count "$robots" | tee "$out/report.txt"
-.venv/bin/python - "$out/report/summary.json" <<'EOF'
+.venv/bin/python - "$out/report" <<'EOF'
 import json, sys
-s = json.load(open(sys.argv[1]))
+from pathlib import Path
+folder = Path(sys.argv[1])
+s = json.loads((folder / "summary.json").read_text())
+solves = json.loads((folder / "solves.json").read_text())
+per = (solves or {}).get("robots", {})
 for r in s["robots"]:
+    own = per.get(r["id"])
+    timing = "" if own is None else (f", solves within period {own['within_period'] * 100:.1f} %, "
+                                     f"fallbacks {own['fallbacks']}")
     print(f"[demo]   {r['id']}: reached {r['reached']}, arrival {r['arrival_s']} s, "
-          f"path {r['path_length_m']} m, replans {r['replans']}")
+          f"path {r['path_length_m']} m, replans {r['replans']}{timing}")
 print(f"[demo] makespan {s['makespan_s']} s, sum of arrivals {s['sum_of_arrival_s']} s, "
       f"min separation {s['min_separation_m']} m (2 x radius = {2 * s['robot_radius']} m), "
       f"collisions {s['collisions']}, deadlock {s['deadlock']}")
+if solves is None:
+    print("[demo] local solves: no solve figures in the bag")
+else:
+    ms = lambda q: "/".join(f"{q[k]:.1f}" for k in ("median", "p95", "max"))  # noqa: E731
+    print(f"[demo] local solves: {solves['solves']}, {solves['within_period'] * 100:.2f} % within their "
+          f"{solves['period_ms']:.0f} ms period ({solves['late']} late, {solves['missed_periods']} periods "
+          f"without a solve; target >= 99 %); NLP solve ms median/p95/max {ms(solves['solve_ms'])}, "
+          f"period start to publication {ms(solves['cycle_ms'])}; fallbacks {solves['fallbacks']} "
+          f"({', '.join(f'{k} {n}' for k, n in solves['statuses'].items() if k != 'solved')})")
 EOF
 say "bag, report and plots in $out"
 exit "$watch_rc"

@@ -1,0 +1,298 @@
+"""``bench ros_fleet``: how many robots this machine runs over ROS in real time.
+
+For each N of ``--robots`` (default 2 4 6 8) it brings up the whole stack as
+``make demo`` does -- ``roslaunch ommp_ros1 fleet.launch scenario:=S robots:=N``,
+headless, on its own master port and loopback CAN bus port, with a fresh
+ROS_HOME and ROS_HOSTNAME=127.0.0.1 -- waits until every robot is up, records
+the fleet's bag for ``--duration`` seconds after the robots start moving, stops
+the fleet and reads the bag (``ommp_ros1.report``, no rospy). Per N it prints:
+
+* within: the share of local solve periods whose plan was published within the
+  period (1 / solve_hz = 50 ms), over every robot's periods in the window
+  (``report.solve_figures``: late solves and periods without a solve count as
+  misses); ``en route`` the same for solves before each robot arrived (after
+  arriving the NLP is trivial);
+* solve ms: NLP wall time median / p95 / max; cycle ms: period start to publication;
+* fallbacks: plans not solved (fallback, braking, evading);
+* 0x111 [Hz]: the drivers' reported command-frame rate (``/diagnostics``, 1-s
+  windows), the lowest and highest bus mean, and the lowest and highest window;
+* load: CPU used by the fleet's processes (cores), the machine's busy share
+  (all processes, other users' included) and its 1-min load average.
+
+Deadlines slip at the first N whose share is below 99 % or whose lowest or
+highest bus mean is outside 200 Hz +- 1 %; the bench says which. Bags, logs and
+the JSON stay in ``--keep`` (default ``out/bench/ros_fleet_<time>``); ``--out``
+(or ``--json``, for ``bench all``) writes the figures as JSON.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import re
+import signal
+import socket
+import subprocess
+import time
+from pathlib import Path
+from typing import Dict, List, Optional
+
+import numpy as np
+
+from ..errors import OmmpError
+from ..report import BagData, RobotTrack, read_bag, solve_figures
+from ..scenario import load_named
+
+HELP = "the fleet over ROS for N = 2, 4, 6, 8 robots: solves within their period, 0x111 rates, load"
+
+ROOT = Path(__file__).resolve().parents[3]
+TARGET_SHARE = 0.99  # the issue's ">= 99 % of local solves within their period"
+TARGET_HZ, TARGET_TOL = 200.0, 0.01  # 0x111 at 200 Hz +- 1 %
+_MOVING_MPS = 0.05  # a wheel faster than this: the robot has started [m/s]
+_MARGIN_S = 10.0  # recorded beyond the window: robots start moving a little after they are up [s]
+_UP = re.compile(r"fleet_spawner: robot (\S+) is up")
+_DOWN = re.compile(r"fleet_spawner: robot ([^\s:]+)(?: did not come up|: .*the robot is stopped)")
+
+
+class BenchError(OmmpError):
+    """A fleet run of the benchmark failed (names N and why)."""
+
+
+def register(parser: argparse.ArgumentParser) -> None:
+    """Options of ``bench ros_fleet``."""
+    parser.add_argument("--robots", type=int, nargs="+", default=[2, 4, 6, 8], help="fleet sizes N")
+    parser.add_argument("--duration", type=float, default=40.0,
+                        help="recorded seconds after the robots start moving (default 40)")
+    parser.add_argument("--scenario", default="warehouse", help="shipped scenario (default warehouse)")
+    parser.add_argument("--start-limit", type=float, default=900.0,
+                        help="seconds the robots may take to come up (default 900)")
+    parser.add_argument("--keep", default="", help="folder for bags and logs (default out/bench/ros_fleet_<time>)")
+    parser.add_argument("--out", "--json", dest="json", metavar="FILE", help="write the figures as JSON")
+
+
+def _free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return int(sock.getsockname()[1])
+
+
+def _cpu_times() -> tuple:
+    """(busy, total) jiffies of the whole machine (/proc/stat)."""
+    with open("/proc/stat", encoding="ascii") as stream:
+        fields = [int(v) for v in stream.readline().split()[1:]]
+    idle = fields[3] + fields[4]  # idle + iowait
+    return sum(fields) - idle, sum(fields)
+
+
+def _session_cpu_s(sid: int) -> float:
+    """CPU seconds (user + system) of the live processes in session ``sid`` (the fleet's)."""
+    total = 0
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat", encoding="ascii", errors="replace") as stream:
+                fields = stream.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue  # the process ended meanwhile
+        if int(fields[3]) == sid:  # fields after "comm)": state ppid pgrp session ... utime(11) stime(12)
+            total += int(fields[11]) + int(fields[12])
+    return total / os.sysconf("SC_CLK_TCK")
+
+
+class FleetRun:
+    """One ``fleet.launch`` of N robots in its own session, master and bus ports, and folder."""
+
+    def __init__(self, scenario: str, robots: int, folder: Path, start_limit_s: float) -> None:
+        self.robots, self.folder, self.start_limit = robots, folder, start_limit_s
+        self.bag, self.log = folder / "fleet.bag", folder / "launch.log"
+        ros_home = folder / "ros"
+        (ros_home / "log").mkdir(parents=True, exist_ok=True)
+        port = _free_port()
+        self.env = dict(os.environ, ROS_HOME=str(ros_home), ROS_LOG_DIR=str(ros_home / "log"),
+                        ROS_HOSTNAME="127.0.0.1", ROS_MASTER_URI=f"http://127.0.0.1:{port}")
+        self.command = (f"source scripts/env.sh && exec roslaunch -p {port} ommp_ros1 fleet.launch "
+                        f"scenario:={scenario} robots:={robots} can_port:={_free_port()} viz:=false "
+                        f"record:={self.bag} startup_timeout:={start_limit_s:.0f}")
+        self.proc: Optional[subprocess.Popen] = None
+
+    def start(self) -> None:
+        with open(self.log, "w", encoding="utf-8") as log:
+            self.proc = subprocess.Popen(["bash", "-c", self.command], cwd=ROOT, env=self.env, stdout=log,
+                                         stderr=subprocess.STDOUT, start_new_session=True)
+
+    def failures(self) -> List[str]:
+        """The spawner's reports of robots that died or never came up, so far."""
+        return [m.group(0) for m in _DOWN.finditer(self.log.read_text(encoding="utf-8", errors="replace"))]
+
+    def wait_up(self) -> float:
+        """Seconds until every robot is up; BenchError if one fails, the launch ends or time runs out."""
+        began = time.monotonic()
+        while time.monotonic() - began < self.start_limit:
+            text = self.log.read_text(encoding="utf-8", errors="replace")
+            if self.failures():
+                raise BenchError(f"N = {self.robots}: {self.failures()[0]}; see {self.log}")
+            if self.proc.poll() is not None:
+                raise BenchError(f"N = {self.robots}: roslaunch ended ({self.proc.returncode}); see {self.log}")
+            if len(set(_UP.findall(text))) >= self.robots:
+                return time.monotonic() - began
+            time.sleep(0.5)
+        raise BenchError(f"N = {self.robots}: not every robot up after {self.start_limit:.0f} s; see {self.log}")
+
+    def stop(self) -> None:
+        """SIGINT to roslaunch (it stops its nodes, the bag is closed), then the session if needed."""
+        if self.proc is None or self.proc.poll() is not None:
+            return
+        self.proc.send_signal(signal.SIGINT)
+        try:
+            self.proc.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            os.killpg(self.proc.pid, signal.SIGKILL)  # the session this run started, nothing else
+            self.proc.wait()
+
+
+def _start_time(data: BagData) -> Optional[float]:
+    """Bag time [s] when every robot is up (has a state) and one has started moving."""
+    firsts = [t.poses[0][0] for t in data.robots if t.poses]
+    moving = [w[0] for t in data.robots for w in t.wheels if max(abs(w[1]), abs(w[2])) > _MOVING_MPS]
+    if len(firsts) < len(data.robots) or not moving:
+        return None
+    return max(max(firsts), min(moving))
+
+
+def _en_route(data: BagData) -> BagData:
+    """The same bag with each robot's solves after its arrival left out."""
+    robots = []
+    for t in data.robots:
+        until = math.inf if t.arrived_t is None else t.arrived_t
+        robots.append(RobotTrack(t.id, poses=t.poses, wheels=t.wheels, arrived_t=t.arrived_t,
+                                 solves=[r for r in t.solves if r[0] <= until]))
+    return BagData(data.path, data.namespace, robots, data.grid, data.start_s, data.end_s)
+
+
+def _rates(data: BagData, start: float, end: float) -> Dict[str, Optional[float]]:
+    """0x111 rates [Hz] the drivers reported in [start, end]: bus means and single windows."""
+    per_bus = [[hz for t, hz in track.rates.get("rate_0x111_hz", []) if start <= t <= end]
+               for track in data.robots]
+    means = [float(np.mean(v)) for v in per_bus if v]
+    every = [hz for v in per_bus for hz in v]
+    return {"buses": len(means), "mean_min_hz": round(min(means), 2) if means else None,
+            "mean_max_hz": round(max(means), 2) if means else None,
+            "window_min_hz": round(min(every), 1) if every else None,
+            "window_max_hz": round(max(every), 1) if every else None}
+
+
+def measure(data: BagData, duration_s: float) -> dict:
+    """The figures of one recorded run (see module doc), from the bag alone."""
+    start = _start_time(data)
+    if start is None:
+        raise BenchError(f"{data.path}: the robots never all came up and moved")
+    end = min(start + duration_s, data.end_s)
+    solves = solve_figures(data, start, end)
+    if solves is None:
+        raise BenchError(f"{data.path}: no local trajectories with solve figures in the window")
+    route = solve_figures(_en_route(data), start, end)
+    arrived = sum(1 for t in data.robots if t.arrived_t is not None and t.arrived_t <= end)
+    return {"window_s": round(end - start, 2), "arrived": arrived, "solves": solves,
+            "en_route_within": None if route is None else route["within_period"],
+            "rate_0x111": _rates(data, start, end)}
+
+
+def slipped(fig: dict) -> List[str]:
+    """Why this run misses the real-time targets ([] if it meets them)."""
+    why = []
+    share = fig["solves"]["within_period"]
+    if share is None or share < TARGET_SHARE:
+        why.append(f"{share * 100:.1f} % of solves within their period" if share is not None else "no solves")
+    rates = fig["rate_0x111"]
+    low, high = TARGET_HZ * (1 - TARGET_TOL), TARGET_HZ * (1 + TARGET_TOL)
+    if rates["mean_min_hz"] is None or rates["mean_min_hz"] < low or rates["mean_max_hz"] > high:
+        why.append(f"0x111 bus means {rates['mean_min_hz']}-{rates['mean_max_hz']} Hz")
+    why += fig.get("robot_failures", [])
+    return why
+
+
+def _run_one(args: argparse.Namespace, n: int, folder: Path) -> dict:
+    run = FleetRun(args.scenario, n, folder, args.start_limit)
+    run.start()
+    try:
+        up_s = run.wait_up()
+        (busy0, cpu0), fleet0, wall0 = _cpu_times(), _session_cpu_s(run.proc.pid), time.monotonic()
+        time.sleep(args.duration + _MARGIN_S)
+        (busy1, cpu1), fleet1, wall1 = _cpu_times(), _session_cpu_s(run.proc.pid), time.monotonic()
+        load1, died = os.getloadavg()[0], run.failures()
+    finally:
+        run.stop()
+    if not run.bag.is_file():
+        raise BenchError(f"N = {n}: no bag {run.bag} (rosbag did not close it); see {run.log}")
+    fig = measure(read_bag(run.bag, "/"), args.duration)
+    fig.update({"robots": n, "up_s": round(up_s, 1), "robot_failures": died,
+                "load": {"fleet_cores": round((fleet1 - fleet0) / (wall1 - wall0), 2),
+                         "machine_busy": round((busy1 - busy0) / max(cpu1 - cpu0, 1), 3),
+                         "loadavg_1min": round(load1, 2), "cores": os.cpu_count()}})
+    return fig
+
+
+def _ms(q: dict) -> str:
+    return "/".join("-" if q[k] is None else f"{q[k]:.1f}" for k in ("median", "p95", "max"))
+
+
+def _pct(value: Optional[float]) -> str:
+    return "-" if value is None else f"{value * 100:.2f}%"
+
+
+def _row(fig: dict) -> str:
+    s, r, load = fig["solves"], fig["rate_0x111"], fig["load"]
+    return (f"{fig['robots']:>2} {fig['window_s']:>6.1f} {fig['arrived']:>3}/{fig['robots']:<3} "
+            f"{s['solves']:>6} {_pct(s['within_period']):>8} {_pct(fig['en_route_within']):>8} "
+            f"{s['late']:>5} {s['missed_periods']:>6} {_ms(s['solve_ms']):>16} {_ms(s['cycle_ms']):>17} "
+            f"{s['fallbacks']:>5} {r['mean_min_hz']!s:>7}-{r['mean_max_hz']!s:<7} "
+            f"{r['window_min_hz']!s:>6}-{r['window_max_hz']!s:<6} {load['fleet_cores']:>5.2f} "
+            f"{load['machine_busy'] * 100:>5.1f}% {load['loadavg_1min']:>5.2f}")
+
+
+_HEAD = (f"{'N':>2} {'window':>6} {'arrived':<7} {'solves':>6} {'within':>8} {'en route':>8} {'late':>5} "
+         f"{'missed':>6} {'solve ms m/p95/max':>16} {'cycle ms m/p95/max':>17} {'fallb':>5} "
+         f"{'0x111 bus means':>15} {'0x111 windows':>13} {'fleet':>5} {'busy':>6} {'load1':>5}")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the fleets one after the other and print one row per N."""
+    if args.duration <= 0 or any(n < 1 for n in args.robots):
+        raise SystemExit("bench ros_fleet: --duration must be > 0 and every N >= 1")
+    for n in args.robots:
+        load_named(args.scenario, n)  # a bad scenario or count fails before any launch
+    keep = Path(args.keep or ROOT / "out" / "bench" / time.strftime("ros_fleet_%Y%m%d_%H%M%S"))
+    print(f"{args.scenario}, N = {' '.join(map(str, args.robots))}, {args.duration:.0f} s after the robots "
+          f"start moving; {os.cpu_count()} cores; bags and logs in {keep}")
+    print(_HEAD, flush=True)
+    figures, first_slip, failed = [], None, []
+    for n in args.robots:
+        try:
+            fig = _run_one(args, n, keep / f"n{n}")
+        except BenchError as err:
+            print(f"{n:>2} failed: {err}", flush=True)
+            failed.append({"robots": n, "error": str(err)})
+            continue
+        figures.append(fig)
+        fig["slipped"] = slipped(fig)
+        print(_row(fig), flush=True)
+        if fig["slipped"] and first_slip is None:
+            first_slip = n
+    for fig in figures:
+        if fig["slipped"]:
+            print(f"N = {fig['robots']}: deadlines slip: {'; '.join(fig['slipped'])}")
+    held = [f["robots"] for f in figures if not f["slipped"] and (first_slip is None or f["robots"] < first_slip)]
+    if first_slip is None:
+        print(f"deadlines held for every N measured (largest {max(held)})" if held else "nothing measured")
+    else:
+        print(f"deadlines first slip at N = {first_slip}" + (f"; held up to N = {max(held)}" if held else ""))
+    doc = {"scenario": args.scenario, "duration_s": args.duration, "target_share": TARGET_SHARE,
+           "first_slip": first_slip, "runs": figures, "failed": failed}
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as stream:
+            json.dump(doc, stream, indent=2)
+    with open(keep / "ros_fleet.json", "w", encoding="utf-8") as stream:
+        json.dump(doc, stream, indent=2)
+    return 1 if failed else 0

@@ -1,0 +1,51 @@
+"""bench ros_fleet: the figures of one recorded fleet run, from its bag alone (no ROS)."""
+from __future__ import annotations
+
+import pytest
+
+from ommp_ros1.bench.ros_fleet import BenchError, measure, slipped
+from ommp_ros1.report import read_bag
+
+pytest.importorskip("rosbags.rosbag1")
+from test_report import write_bag  # noqa: E402  (the report tests' two-robot bag)
+
+
+def test_the_window_starts_when_everyone_is_up_and_moving(tmp_path):
+    # states from t = 100 s, motion from 101 s (first state sample moving: 101.1 s); 2 s window
+    fig = measure(read_bag(write_bag(tmp_path / "run.bag")), 2.0)
+    assert fig["window_s"] == pytest.approx(2.0)
+    s = fig["solves"]
+    # solves 2 .. 41 of each robot (101.1 .. 103.1 s): r0's two late ones and its missed period are in it
+    assert (s["solves"], s["late"], s["missed_periods"], s["fallbacks"]) == (80, 2, 1, 2)
+    assert s["within_period"] == pytest.approx(78 / 81, abs=1e-5)
+    assert fig["en_route_within"] == pytest.approx(78 / 81, abs=1e-5)  # r0 arrives at 104 s
+    assert fig["arrived"] == 0
+    # r0's driver reported 200 Hz at 102 s and 201 Hz at 103 s in the window
+    assert fig["rate_0x111"] == {"buses": 1, "mean_min_hz": 200.5, "mean_max_hz": 200.5,
+                                 "window_min_hz": 200.0, "window_max_hz": 201.0}
+
+
+def test_solves_after_arrival_are_left_out_en_route(tmp_path):
+    fig = measure(read_bag(write_bag(tmp_path / "run.bag")), 10.0)  # to the end of the bag (106 s)
+    assert fig["arrived"] == 1
+    assert fig["solves"]["solves"] == 116 and fig["en_route_within"] == pytest.approx(114 / 117, abs=1e-5)
+
+
+def test_a_run_is_judged_by_the_share_and_the_bus_rates():
+    def fig(share, low, high, failures=()):
+        return {"solves": {"within_period": share}, "robot_failures": list(failures),
+                "rate_0x111": {"mean_min_hz": low, "mean_max_hz": high}}
+
+    assert slipped(fig(0.995, 198.5, 201.5)) == []
+    assert slipped(fig(0.985, 199.0, 200.0)) == ["98.5 % of solves within their period"]
+    assert slipped(fig(1.0, 197.0, 200.0)) == ["0x111 bus means 197.0-200.0 Hz"]
+    assert slipped(fig(1.0, 199.0, 202.5)) == ["0x111 bus means 199.0-202.5 Hz"]
+    assert slipped(fig(1.0, None, None)) == ["0x111 bus means None-None Hz"]
+    assert slipped(fig(1.0, 200.0, 200.0, ["fleet_spawner: robot r2 did not come up"])) == [
+        "fleet_spawner: robot r2 did not come up"]
+
+
+def test_a_bag_without_solve_figures_is_named(tmp_path):
+    bag = write_bag(tmp_path / "old.bag", solves=False)
+    with pytest.raises(BenchError, match="old.bag: no local trajectories with solve figures"):
+        measure(read_bag(bag), 2.0)
