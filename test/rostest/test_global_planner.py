@@ -8,7 +8,9 @@ import numpy as np
 import rospy
 import rostest
 from geometry_msgs.msg import Point, PoseStamped
-from ommp_ros1.msg import NeighbourSet, PlannerStatus, ReplanRequest, RobotState, WeightedPath
+from ommp_ros1.msg import (MovingObstacleArray, NeighbourSet, PlannerStatus, ReplanRequest, RobotState,
+                           WeightedPath)
+from rosgraph_msgs.msg import Log
 
 from ommp_ros1.scenario import load_named
 
@@ -29,6 +31,19 @@ class GlobalPlannerNodeTest(unittest.TestCase):
         cls.goal_pub = {rid: rospy.Publisher(f"{rid}/goal", PoseStamped, queue_size=2) for rid in cls.ids}
         cls.state_pub = {rid: rospy.Publisher(f"{rid}/state", RobotState, queue_size=2) for rid in cls.ids}
         cls.replan_pub = rospy.Publisher(f"{cls.ids[3]}/replan_request", ReplanRequest, queue_size=2)
+        cls.logs, cls.unresponsive = [], []
+        rospy.Subscriber("/rosout", Log, cls._keep_log, queue_size=50)
+        rospy.Subscriber("unresponsive_robots", MovingObstacleArray, cls._keep_unresponsive, queue_size=5)
+
+    @classmethod
+    def _keep_log(cls, msg):
+        with cls.lock:
+            cls.logs.append((time.monotonic(), msg.msg))
+
+    @classmethod
+    def _keep_unresponsive(cls, msg):
+        with cls.lock:
+            cls.unresponsive.append((time.monotonic(), msg))
 
     @classmethod
     def _keep(cls, msg, where):
@@ -147,6 +162,68 @@ class GlobalPlannerNodeTest(unittest.TestCase):
         if status.code == PlannerStatus.OK:
             self.assertTrue(self._wait(lambda: self.paths[rid][-1][1].revision > revision
                                        and self.paths[rid][-1][1].replanned))
+
+
+    def _xy(self, rid):
+        return np.array([[p.pose.position.x, p.pose.position.y] for p in self.paths[rid][-1][1].path.poses])
+
+    def _states_then_silence(self, rid, x, y, seconds=1.0):
+        """Publish ``rid``'s state at (x, y) for ``seconds``, then nothing (its planner died)."""
+        for _ in range(20):
+            if self.state_pub[rid].get_num_connections():
+                break
+            time.sleep(0.1)
+        for _ in range(int(seconds / 0.05)):
+            msg = RobotState(robot_id=rid, status=RobotState.MOVING)
+            msg.header.stamp, msg.header.frame_id = rospy.Time.now(), "map"
+            msg.pose.x, msg.pose.y = x, y
+            self.state_pub[rid].publish(msg)
+            time.sleep(0.05)
+
+    def test_5_a_path_through_an_unresponsive_robot_is_replanned_without_a_request(self):
+        rid, dead = self.ids[3], self.ids[2]
+        self.assertTrue(self._wait(lambda: self.paths[rid]))
+        xy = self._xy(rid)
+        revision = self.paths[rid][-1][1].revision
+        # the dead robot stops on rid's path, in the corridor (x = 10 m)
+        spot = xy[int(np.argmin(np.abs(xy[:, 0] - 10.0)))]
+        t0 = time.monotonic()
+        self._states_then_silence(dead, float(spot[0]), float(spot[1]))
+        self.assertTrue(self._wait(lambda: any(
+            t > t0 and dead in [o.id for o in m.obstacles] for t, m in self.unresponsive), 10.0))
+        self.assertTrue(self._wait(lambda: self.paths[rid][-1][1].revision > revision, 30.0),
+                        f"{rid} was not replanned round the unresponsive {dead}")
+        self.assertTrue(self.paths[rid][-1][1].replanned)
+        gap = np.hypot(*(self._xy(rid) - spot).T).min()
+        self.assertGreaterEqual(gap, 0.7, f"the new path passes {gap:.3f} m from {dead}")
+        with self.lock:
+            messages = [m.message for t, m in self.status[rid] if t > t0]
+        self.assertTrue(any(f"runs through {dead} (unresponsive)" in m for m in messages), messages)
+
+    def test_6_bad_replan_requests_and_an_unresponsive_robot_off_the_map_are_logged(self):
+        rid = self.ids[3]
+        self.assertTrue(self._wait(lambda: self.paths[rid] and self.status[rid]))
+        revisions = {i: self.paths[i][-1][1].revision for i in self.ids}
+        t0 = time.monotonic()
+        for named in ("zz", self.ids[0]):
+            msg = ReplanRequest(robot_id=named, avoid_radius=0.7)
+            msg.header.frame_id = "map"
+            msg.pose.x, msg.pose.y = 5.8, 6.0
+            self.replan_pub.publish(msg)
+        self._states_then_silence(self.ids[1], 50.0, -3.0, 0.5)  # its odometry: far off the map
+        self.assertTrue(self._wait(lambda: any(
+            t > t0 and "names robot 'zz' (not a robot of this fleet" in m for t, m in self.logs), 10.0))
+        self.assertTrue(self._wait(lambda: any(
+            t > t0 and f"names robot '{self.ids[0]}' (a robot of this fleet), not {rid}" in m
+            for t, m in self.logs), 10.0))
+        self.assertTrue(self._wait(lambda: any(
+            t > t0 and f"robot {self.ids[1]}: blocked at (50.00, -3.00) m" in m and "outside the map" in m
+            for t, m in self.logs), 10.0))
+        time.sleep(1.5)  # re-broadcasts go on; nothing else changed
+        with self.lock:
+            self.assertFalse([m for t, m in self.status[rid] if t > t0])
+            self.assertEqual({i: self.paths[i][-1][1].revision for i in self.ids}, revisions)
+            self.assertTrue(all(any(t > t0 + 1.0 for t, _ in self.paths[i]) for i in self.ids))
 
 
 if __name__ == "__main__":

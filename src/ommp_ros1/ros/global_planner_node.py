@@ -12,9 +12,19 @@ Parameters:
     ~v_ref (float, 0.5 m/s): speed of the travel-time choice before a robot has moved.
     ~state_timeout (float, 0.5 s): a robot whose ``state`` is older than this (its
         local planner died) is published on ``unresponsive_robots``.
+Robots that will not move -- unresponsive ones, and robots whose state has been
+    STOPPED or FAILED for ``planner/replan/blocked_after_s`` -- are closed discs in
+    every other robot's replans (whatever the request's regions: a local planner
+    leaves an unresponsive robot out of its request), and a robot whose path runs
+    through a new one is replanned at once (``FleetService.set_blockers``).
+A replan request whose ``robot_id`` is not the robot of its topic, or whose frame
+    is not ~frame_id, is logged (naming the robot) and ignored; unknown names among
+    its ``blocking_robots`` are logged and the request is served (its regions are
+    geometry). An unresponsive robot off the map is logged and not closed.
 Subscribes (per robot id): ``<id>/state`` (RobotState), ``<id>/goal`` (PoseStamped,
     so rviz's "2D Nav Goal" works through a remap), ``<id>/replan_request``
-    (ReplanRequest), ``<id>/local_trajectory`` (LocalTrajectory, for T_opti/S_pred),
+    (ReplanRequest), ``<id>/local_trajectory`` (LocalTrajectory: the pace along the
+    path, hence T_opti; without fresh ones the states' progress gives it),
     ``<id>/odom`` (nav_msgs/Odometry from the base driver; composed with the
     robot's start pose, the static map -> <id>/odom, it locates a robot whose
     planner died).
@@ -48,6 +58,7 @@ from ..errors import (FitError, GoalOccupied, NoPathFound, OmmpError, OutsideMap
                       StartOccupied)
 from ..geometry import Pose2D
 from ..global_planner import GlobalPath, GlobalPlanner, GlobalPlannerConfig
+from ..global_planner.blockers import BlockerTracker
 from ..global_planner.fleet import FleetService, Outcome
 from ..gridmap import GridMap
 from ..mapfile import load_map
@@ -55,6 +66,8 @@ from ..scenario import load_robots, shipped_paths
 from . import logbridge
 from .conversions import msg_to_pose, pose_to_msg
 
+STATUS_NAMES = {RobotState.IDLE: "idle", RobotState.MOVING: "moving", RobotState.WAITING: "waiting",
+                RobotState.ARRIVED: "arrived", RobotState.STOPPED: "stopped", RobotState.FAILED: "failed"}
 CODES = ((StartOccupied, PlannerStatus.START_OCCUPIED), (GoalOccupied, PlannerStatus.GOAL_OCCUPIED),
          (OutsideMap, PlannerStatus.OUTSIDE_MAP), (NoPathFound, PlannerStatus.NO_PATH),
          (FitError, PlannerStatus.FIT_FAILED))
@@ -86,6 +99,17 @@ def status_code(outcome: Outcome) -> int:
     return PlannerStatus.NO_PATH if isinstance(outcome.error, PlannerError) else PlannerStatus.OK
 
 
+def request_problem(msg: ReplanRequest, rid: str, fleet, frame_id: str) -> str:
+    """Why a replan request on ``<rid>/replan_request`` cannot be served ('' if it can)."""
+    named = msg.robot_id.strip()
+    if named and named != rid:
+        known = "a robot of this fleet" if named in fleet else f"not a robot of this fleet ({', '.join(fleet)})"
+        return f"replan request on {rid}/replan_request names robot {named!r} ({known}), not {rid}"
+    if msg.header.frame_id and msg.header.frame_id.lstrip("/") != frame_id:
+        return f"robot {rid}: replan request in frame {msg.header.frame_id!r}, expected {frame_id!r}"
+    return ""
+
+
 def odom_in_map(msg: Odometry, start: Tuple[float, float, float]) -> Tuple[float, float]:
     """(x, y) [m] in the map frame of an odometry pose in ``<id>/odom`` (map -> odom = ``start``)."""
     p = msg.pose.pose.position
@@ -111,8 +135,7 @@ class GlobalPlannerNode:
         self.robot_radius = config.robot_radius_m
         self.state_timeout = float(rospy.get_param("~state_timeout", 0.5))
         self._start = {str(r.id): (float(r.start.x), float(r.start.y), float(r.start.yaw)) for r in robots}
-        self._seen: Dict[str, Tuple[float, float, float]] = {}  # rid -> (receipt time [s], x, y) of its state
-        self._odom: Dict[str, Tuple[float, float]] = {}  # rid -> (x, y) in map from its driver's odometry
+        self.tracker = BlockerTracker(self.state_timeout, config.replan.blocked_after_s)
         self.pub_unresponsive = rospy.Publisher("unresponsive_robots", MovingObstacleArray, queue_size=1)
         self._replanned: Dict[str, bool] = {}
         self._msgs: Dict[str, tuple] = {}
@@ -145,14 +168,15 @@ class GlobalPlannerNode:
     # -- callbacks (rospy threads) ---------------------------------------------
     def _on_state(self, msg: RobotState, rid: str) -> None:
         stamp = msg.header.stamp.to_sec() if not msg.header.stamp.is_zero() else rospy.get_time()
-        self._seen[rid] = (rospy.get_time(), float(msg.pose.x), float(msg.pose.y))
+        self.tracker.observe_state(rid, (msg.pose.x, msg.pose.y), STATUS_NAMES.get(msg.status, "unknown"),
+                                   rospy.get_time())
         try:
             self.service.update_state(rid, msg.pose.x, msg.pose.y, stamp)
         except ValueError as err:
             rospy.logwarn_throttle(5.0, f"global_planner: {err}; state ignored")
 
     def _on_odom(self, msg: Odometry, rid: str) -> None:
-        self._odom[rid] = odom_in_map(msg, self._start[rid])
+        self.tracker.observe_odometry(rid, odom_in_map(msg, self._start[rid]))
 
     def _on_goal(self, msg: PoseStamped, rid: str) -> None:
         if msg.header.frame_id and msg.header.frame_id.lstrip("/") != self.frame_id:
@@ -164,14 +188,26 @@ class GlobalPlannerNode:
         self.service.set_goal(rid, (msg.pose.position.x, msg.pose.position.y))
 
     def _on_replan(self, msg: ReplanRequest, rid: str) -> None:
+        problem = request_problem(msg, rid, self.service.robots, self.frame_id)
+        if problem:
+            rospy.logwarn(f"global_planner: {problem}; request ignored")
+            return
+        unknown = [b for b in msg.blocking_robots if b not in self.service.robots]
+        if unknown:
+            rospy.logwarn(f"global_planner: robot {rid}: replan request names blocking robot(s) "
+                          f"{', '.join(map(repr, unknown))} not in this fleet; its regions are still avoided")
         avoid = np.array([[p.x, p.y] for p in msg.avoid], dtype=float).reshape(-1, 2)
         radius: Optional[float] = msg.avoid_radius if msg.avoid_radius > 0 else None
         self.service.replan(rid, (msg.pose.x, msg.pose.y), avoid, radius)
 
     def _on_trajectory(self, msg: LocalTrajectory, rid: str) -> None:
         if msg.points:
-            end = msg.points[-1]
-            self.service.update_local_trajectory(rid, (end.x, end.y), end.t - msg.points[0].t)
+            txy = np.array([[p.t, p.x, p.y] for p in msg.points], dtype=float)
+            stamp = msg.header.stamp.to_sec() if not msg.header.stamp.is_zero() else rospy.get_time()
+            try:
+                self.service.update_local_trajectory(rid, txy, stamp)
+            except ValueError as err:
+                rospy.logwarn_throttle(5.0, f"global_planner: {err}; trajectory ignored")
 
     # -- outputs ---------------------------------------------------------------
     def _on_outcome(self, outcome: Outcome) -> None:
@@ -188,8 +224,11 @@ class GlobalPlannerNode:
             return
         self._replanned[outcome.robot] = outcome.kind == "replan"
         self._publish_path(outcome.robot)
+        why = f" (replanned without the travel-time comparison: {outcome.reason})" if outcome.reason else ""
+        if why:
+            rospy.loginfo(f"global_planner: robot {outcome.robot}: new path{why}")
         self._status(outcome.robot, code, f"robot {outcome.robot}: path revision {outcome.revision}, "
-                     f"{outcome.path.length_m:.2f} m")
+                     f"{outcome.path.length_m:.2f} m{why}")
 
     def _status(self, rid: str, code: int, message: str) -> None:
         msg = PlannerStatus(robot_id=rid, code=code, message=message)
@@ -222,17 +261,21 @@ class GlobalPlannerNode:
         self._publish_unresponsive(stamp)
 
     def _publish_unresponsive(self, stamp: rospy.Time) -> None:
-        """Robots whose ``state`` went stale, as still discs where their odometry says they are."""
+        """Robots whose ``state`` went stale, as still discs where their odometry says they are;
+        then every robot that will not move goes to the service as a blocker."""
         out = MovingObstacleArray()
         out.header.stamp, out.header.frame_id = stamp, self.frame_id
-        now = stamp.to_sec()
-        for rid, (seen, x, y) in sorted(self._seen.items()):
-            if now - seen <= self.state_timeout:
-                continue
-            x, y = self._odom.get(rid, (x, y))
-            points = [TrajectoryPoint(t=t, x=x, y=y) for t in (0.0, 1.0)]
-            out.obstacles.append(MovingObstacle(id=rid, radius=float(self.robot_radius), points=points))
+        now = rospy.get_time()
+        for b in self.tracker.unresponsive(now):
+            points = [TrajectoryPoint(t=t, x=b.xy[0], y=b.xy[1]) for t in (0.0, 1.0)]
+            out.obstacles.append(MovingObstacle(id=b.robot, radius=float(self.robot_radius), points=points))
         self.pub_unresponsive.publish(out)
+        blockers = self.tracker.blockers(now)
+        sent = self.service.set_blockers(blockers)
+        if sent:
+            rospy.loginfo(f"global_planner: robots that will not move: "
+                          f"{', '.join(f'{b.robot} ({b.reason})' for b in blockers)}; replanning "
+                          f"{', '.join(sent)}, whose paths run through them")
 
 
 def _load() -> Tuple[GridMap, list, float]:
