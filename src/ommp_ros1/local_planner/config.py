@@ -97,6 +97,14 @@ class BarrierConfig:
     priority_hysteresis_m: float = 1.0  # a pair's order flips only beyond this weight difference
     off_plan_outranks: bool = True  # beyond the paper: off-plan neighbours outrank, failing fallbacks brake
     off_plan_hold_s: float = 1.5  # a neighbour seen off a solved plan outranks everyone this long after [s]
+    # Beyond the paper: keep clear of the braking trajectory of lower-priority neighbours
+    # closer than this [m] (0 = the paper's rule: ignore them). Two braking distances at 2 m/s
+    # (2 x 1.33 m) plus the discs and a margin.
+    guard_radius_m: float = 3.5
+    # Beyond the paper: when the NLP fails, it is solved again with every hard d0 scaled
+    # by these factors in turn (largest first), and the first evasive plan is driven if
+    # it intrudes less than the previous plan's tail and braking (() = off).
+    relaxed_d0_factors: Tuple[float, ...] = (0.5, 0.0)
     max_obstacles: int = 10  # K: slots in the NLP (nearest ones are kept)
     slot_buckets: Tuple[int, ...] = (0, 2, 5, 10)  # one solver per bucket, smallest that fits
 
@@ -105,12 +113,16 @@ class BarrierConfig:
             raise ValueError("barrier.gamma must lie in (0, 1]")
         if not 0 < self.hard_radius_m <= self.radius_m:
             raise ValueError("barrier.hard_radius_m (R_l) must be positive and <= radius_m (R)")
-        if self.margin_m < 0 or self.soft_extra_m < 0 or self.priority_hysteresis_m < 0 or self.off_plan_hold_s < 0:
+        if self.margin_m < 0 or self.soft_extra_m < 0 or self.priority_hysteresis_m < 0 or self.off_plan_hold_s < 0 \
+                or self.guard_radius_m < 0:
             raise ValueError("barrier margins must be >= 0")
         if any(b < 0 for b in self.slot_buckets) or max(self.slot_buckets, default=-1) != self.max_obstacles:
             raise ValueError("barrier.slot_buckets must be >= 0 and end with max_obstacles")
         if self.c1 < 0 or self.c2 <= 0:
             raise ValueError("barrier.c1 must be >= 0 and c2 > 0")
+        if any(not 0 <= f < 1 for f in self.relaxed_d0_factors) or \
+                list(self.relaxed_d0_factors) != sorted(self.relaxed_d0_factors, reverse=True):
+            raise ValueError("barrier.relaxed_d0_factors must lie in [0, 1), largest first")
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import logging
 import time
+from dataclasses import replace
 from typing import Dict, List, Optional, Sequence
 
 import numpy as np
@@ -30,7 +31,7 @@ from .controller import braking_plan, fallback_plan
 from .cylinders import resample, segment_distance
 from .model import NX, discrete_dynamics
 from .nlp import LocalNlp, NlpInput, NlpResult, empty_input
-from .plan import SOLVED, LocalPlan
+from .plan import EVADING, FALLBACK, SOLVED, LocalPlan
 from .priority import PriorityMemory, TrajectoryObstacle
 from .reference import ReferencePath
 from .static import StaticObstacles
@@ -93,8 +94,8 @@ class LocalPlanner:
         weight = reference.remaining(state[:2])
         chosen = self._obstacles(now, state, weight, neighbours, obstacles)
         data, warm_x, warm_u = self._input(now, state, reference, chosen)
-        result, name = self._solve(data, warm_x, warm_u, len(chosen))
-        plan = self._accept(now, state, data, chosen, result, name, weight)
+        result, name, relaxed = self._solve(data, warm_x, warm_u, len(chosen))
+        plan = self._accept(now, state, data, chosen, result, name, weight, relaxed)
         higher = [o.path_xy for o in chosen if o.path_xy is not None]
         d0 = 2 * self.config.model.robot_radius_m + self.config.barrier.margin_m
         replan = self.trigger.update(now, weight, plan.states[:, :2], higher, d0)
@@ -121,15 +122,27 @@ class LocalPlanner:
         # A neighbour off a solved plan cannot get out of the way: it outranks everyone
         # (for a hold time after; both memories are updated every period).
         rule = bar.off_plan_outranks
-        keep = [o for o in neighbours if (rule and self.priority.off_plan(o.id, o.committed, now))
-                | self.priority.outranks(o.id, o.weight, weight)]
+        keep, lower = [], []
+        for o in neighbours:
+            higher = (rule and self.priority.off_plan(o.id, o.committed, now)) \
+                | self.priority.outranks(o.id, o.weight, weight)
+            (keep if higher else lower).append(o)
         keep += list(obstacles)
-        now_dist = []
-        for o in keep:
-            here = resample(o.times, o.xy, np.array([now]), f"obstacle {o.id}")[0]
-            now_dist.append(float(np.hypot(*(here - state[:2]))))
+        keep += [self._stopping(o) for o in lower if o.state0 is not None
+                 and self._distance(o, now, state) <= bar.guard_radius_m]
+        now_dist = [self._distance(o, now, state) for o in keep]
         ranked = sorted((d, i) for i, d in enumerate(now_dist) if d <= bar.radius_m + 1e-9)
         return [keep[i] for _, i in ranked[: bar.max_obstacles]]
+
+    @staticmethod
+    def _distance(o: TrajectoryObstacle, now: float, state: np.ndarray) -> float:
+        here = resample(o.times, o.xy, np.array([now]), f"obstacle {o.id}")[0]
+        return float(np.hypot(*(here - state[:2])))
+
+    def _stopping(self, o: TrajectoryObstacle) -> TrajectoryObstacle:
+        """A lower neighbour as the guard sees it: braking from its state at ``times[0]``."""
+        stop = braking_plan(float(o.times[0]), o.state0, self.config)
+        return TrajectoryObstacle(o.id, stop.times, stop.states[:, :2], o.radius_m, None, None)
 
     def _input(self, now, state, reference, chosen):
         cfg, n = self.config, self.config.horizon.matching_points
@@ -214,18 +227,61 @@ class LocalPlanner:
 
     # ---- solving ------------------------------------------------------------------
     def _solve(self, data, warm_x, warm_u, count):
+        """The NLP with each solver in turn; if every one fails, the relaxed NLP (see ``_relaxed``).
+
+        Returns (result, solver name, relaxed?); a result that is not a success
+        or comes after the time limit is not driven.
+        """
         cfg = self.config
         names = [cfg.solver.name] + ([cfg.solver.fallback] if cfg.solver.fallback else [])
         nlps = [self.solver(count, name) for name in dict.fromkeys(names)]  # built before timing
-        start, result, used, cpu = time.perf_counter(), None, names[0], 0.0
-        for nlp in nlps:
-            result, used = nlp.solve(data, warm_x, warm_u), nlp.solver_name
-            cpu += result.cpu_time_s
-            if result.success and self._violation(data, result) <= _TOL:
+        start, cpu = time.perf_counter(), 0.0
+        attempts = [(data, warm_x, warm_u, False)]
+        if np.any(data.hard[:count]):
+            attempts += [self._relaxed(data, f) for f in cfg.barrier.relaxed_d0_factors]
+        result, used, relaxed = None, names[0], False
+        for attempt, wx, wu, relaxed in attempts:
+            for nlp in nlps[:1] if relaxed else nlps:  # the slow fallback solver only on the real NLP
+                result, used = nlp.solve(attempt, wx, wu), nlp.solver_name
+                cpu += result.cpu_time_s
+                if result.success and self._violation(attempt, result) <= _TOL:
+                    break
+                result.success = False
+            if result.success or time.perf_counter() - start > cfg.horizon.solve_time_limit_s:
                 break
-            result.success = False
         result.solve_time_s, result.cpu_time_s = time.perf_counter() - start, cpu
-        return result, used
+        return result, used, relaxed and result.success
+
+    def _relaxed(self, data: NlpInput, factor: float):
+        """(input, warm x, warm u, True) of the NLP with every hard d0 scaled by ``factor``.
+
+        The NLP is infeasible when a higher-priority robot comes at this one
+        faster than it can escape (or both are off their plans). Braking straight
+        is then often what collides; the smaller d0 admits the plans that intrude
+        by at most the difference, and the barrier still shapes them (a penalty
+        would not: it lets two robots closing at 4 m/s pass through each other
+        between matching points). Warm-started from braking, since the failed
+        solve's iterate is no guide.
+        """
+        d0 = np.where(data.hard, data.d0 * factor, data.d0)
+        b_prev = data.b_prev + data.d0 - d0
+        decay = np.where(b_prev < 0, 1.0, np.where(data.hard, 1.0 - self.config.barrier.gamma, data.decay))
+        relaxed = replace(data, d0=d0, b_prev=b_prev, decay=decay, path_scale=self.config.weights.path_yield)
+        brake = braking_plan(0.0, data.q0, self.config)  # states and controls do not depend on the clock
+        return relaxed, self._keep_right(brake.states), brake.controls, True
+
+    @staticmethod
+    def _keep_right(states: np.ndarray) -> np.ndarray:
+        """``states`` shifted progressively to the robot's right (up to 0.3 m), as a warm start.
+
+        Met exactly head-on, the distance has no gradient sideways and the solver
+        stays on the line; both robots stepping right (the traffic rule) part them.
+        """
+        out = states.copy()
+        theta = float(states[0, 4])
+        right = np.array([np.sin(theta), -np.cos(theta)])
+        out[:, :2] += np.linspace(0.0, 0.3, len(states))[:, None] * right
+        return out
 
     def _violation(self, data: NlpInput, result: NlpResult) -> float:
         """Largest violation [m] of a hard obstacle or map constraint by the solution."""
@@ -243,41 +299,58 @@ class LocalPlanner:
             worst = max(worst, float(data.goal_line[:2] @ p[k] - data.goal_line[2]))
         return worst
 
-    def _fallback_collides(self, plan: LocalPlan, data: NlpInput, count: int) -> bool:
-        """True if ``plan`` comes closer than d0 to a chosen obstacle while nearing it.
+    def _intrusion(self, plan: LocalPlan, data: NlpInput, count: int) -> tuple:
+        """(depth [cm], -first interval) of ``plan``'s worst intrusion into a chosen obstacle's d0.
 
-        The stale plan was solved against where the obstacles were then; the
-        obstacles have moved since (a higher robot met head-on), so driving it
-        on blindly is what collides. A robot already inside d0 is only held to
-        not getting closer.
+        Depth counts beyond where the robot is now (a robot already inside d0 is
+        only held to not getting closer); (0, 0) for a plan that keeps clear. As
+        a sort key, smaller is better: shallower, then later (the other robot
+        has longer to react).
         """
-        p = plan.states[:, :2]
+        p, depth, first = plan.states[:, :2], 0.0, len(plan.times)
         for j in range(count):
             rel = p - data.obs[j]
-            gap = segment_distance(rel[:-1], rel[1:])
-            if np.min(gap) < min(data.d0[j], float(np.hypot(*rel[0]))) - 1e-6:
-                return True
-        return False
+            gap = min(data.d0[j], float(np.hypot(*rel[0]))) - segment_distance(rel[:-1], rel[1:])
+            if np.max(gap) > 1e-6:
+                depth, first = max(depth, float(np.max(gap))), min(first, int(np.argmax(gap > 1e-6)))
+        return (round(depth * 100.0), -first) if depth > 0 else (0, 0)
 
-    def _accept(self, now, state, data, chosen, result, name, weight) -> LocalPlan:
+    def _accept(self, now, state, data, chosen, result, name, weight, relaxed=False) -> LocalPlan:
         cfg = self.config
         late = result.solve_time_s > cfg.horizon.solve_time_limit_s
-        if result.success and not late:
-            times = now + cfg.horizon.step_s * np.arange(cfg.horizon.matching_points + 1)
+        extra = {"status": result.status, "cpu_s": result.cpu_time_s, "iterations": result.iterations}
+        times = now + cfg.horizon.step_s * np.arange(cfg.horizon.matching_points + 1)
+        if result.success and not late and not relaxed:
             return LocalPlan(times, result.states, result.controls, SOLVED, result.solve_time_s, name,
-                             weight=weight, extra={"status": result.status, "cpu_s": result.cpu_time_s,
-                                                   "iterations": result.iterations})
-        why = f"solve late ({result.solve_time_s * 1e3:.0f} ms)" if result.success else \
-            f"solve failed ({name}: {result.status})"
-        LOG.warning("%s: %s, falling back", self.robot_id, why)
-        plan = None
-        if self.last_solved is not None:
-            plan = fallback_plan(self.last_solved, now, state, cfg, why)
-            if cfg.barrier.off_plan_outranks and self._fallback_collides(plan, data, len(chosen)):
-                why += "; fallback would hit an obstacle, braking"
-                plan = None
-        if plan is None:
-            plan = braking_plan(now, state, cfg, why)
+                             weight=weight, extra=extra)
+        why = f"solve late ({result.solve_time_s * 1e3:.0f} ms)" if late else \
+            "hard barriers infeasible, evading" if relaxed else f"solve failed ({name}: {result.status})"
+        LOG.warning("%s: %s", self.robot_id, why)
+        plan = self._least_intrusive(now, state, data, len(chosen), result if relaxed and not late else None,
+                                     times, why)
         return LocalPlan(plan.times, plan.states, plan.controls, plan.status, result.solve_time_s,
-                         name, why, weight=weight, extra={"status": result.status, "cpu_s": result.cpu_time_s,
-                                                          "iterations": result.iterations})
+                         name, plan.reason, weight=weight, extra=extra)
+
+    def _least_intrusive(self, now, state, data, count, evasive, times, why) -> LocalPlan:
+        """Of the previous plan's tail, the relaxed solution and braking, the one that intrudes least.
+
+        The stale tail was solved against where the obstacles were then, and they
+        have moved since (a higher robot met head-on), so driving it on blindly is
+        what collides; ties keep the tail (what the neighbours were told), then
+        the evasive plan. With ``off_plan_outranks`` off, the paper's Algorithm 1
+        is kept: the tail whenever there is one, else braking.
+        """
+        candidates = []
+        if self.last_solved is not None:
+            candidates.append(fallback_plan(self.last_solved, now, state, self.config, why))
+        if not self.config.barrier.off_plan_outranks:
+            return candidates[0] if candidates else braking_plan(now, state, self.config, why)
+        if evasive is not None:
+            candidates.append(LocalPlan(times, evasive.states, evasive.controls, EVADING, reason=why))
+        candidates.append(braking_plan(now, state, self.config, why))
+        scores = [self._intrusion(c, data, count) for c in candidates]
+        best = min(range(len(candidates)), key=lambda i: scores[i])  # ties go to the earlier candidate
+        if best and candidates[0].status == FALLBACK:
+            why += f"; the tail would intrude {scores[0][0]} cm, {candidates[best].status} instead"
+            return replace(candidates[best], reason=why)
+        return candidates[best]

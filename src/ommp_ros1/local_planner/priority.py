@@ -14,6 +14,13 @@ for a pair treats weights within the hysteresis as a tie, broken by id, so
 two robots that see each other's weights a period apart still agree. People, forklifts and other robots outside the fleet are always of
 higher priority.
 
+Beyond the paper (the guard): a robot also keeps clear of where a
+lower-priority neighbour closer than ``guard_radius_m`` would stop if it braked
+now. The paper's rule lets a higher robot drive at a lower one faster than the
+lower can escape (two robots at 2 m/s need 2.7 m to stop); braking is always
+open to the lower robot, so with the guard its failed solve is never a
+collision.
+
 Beyond the paper: a fleet robot that is not on a solved plan (its solve failed
 and it drives the fallback or brakes, it stopped, its planner died) outranks
 everyone, on the trajectory it publishes. The paper's rule alone relies on the
@@ -50,6 +57,9 @@ class TrajectoryObstacle:
             not (its solve failed and it drives the fallback or brakes, it is
             stopped, its planner died) cannot get out of anybody's way, so it
             outranks everyone (``LocalPlanner`` keeps it whatever its weight).
+        state0: (5,) its state [x, y, v_r, v_l, theta] at ``times[0]`` if it is a
+            fleet robot; a higher-priority robot keeps clear of where it would
+            stop if it braked from there (``barrier.guard_radius_m``).
     """
 
     id: str
@@ -59,12 +69,15 @@ class TrajectoryObstacle:
     weight: Optional[float] = None
     path_xy: Optional[np.ndarray] = None
     committed: bool = True
+    state0: Optional[np.ndarray] = None
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.radius_m) and self.radius_m >= 0):
             raise InvalidState(f"obstacle {self.id}: radius must be finite and >= 0, got {self.radius_m}")
         if self.weight is not None and not np.isfinite(self.weight):
             raise InvalidState(f"obstacle {self.id}: non-finite weight {self.weight}")
+        if self.state0 is not None and (np.shape(self.state0) != (5,) or not np.all(np.isfinite(self.state0))):
+            raise InvalidState(f"obstacle {self.id}: state0 must be 5 finite numbers, got {self.state0!r}")
 
 
 def outranks(other_id: str, other_weight: Optional[float], my_id: str, my_weight: float,

@@ -101,4 +101,5 @@ class SimRobot:
         ahead = (self.reference.s >= s_now) & (self.reference.s <= reach)
         path = self.reference.xy[ahead]
         return TrajectoryObstacle(self.id, plan.times, plan.states[:, :2], radius_m, plan.weight,
-                                  path if len(path) else None, committed=plan.status == SOLVED)
+                                  path if len(path) else None, committed=plan.status == SOLVED,
+                                  state0=plan.states[0].copy())
