@@ -70,28 +70,36 @@ def closed_discs(grid_map: GridMap, centres: np.ndarray, radius_m: float, start_
         grid_map: the grid of the mask.
         centres: float (k, 2) disc centres [m] (off-map ones mark nothing).
         radius_m: the discs' radius [m].
-        start_xy: the replanning robot's position [m]: a disc is shrunk to 1.5 cells
-            less than its distance from it, so the robot's own cell stays joined to
-            the rest of the free space (it may stand closer than ``radius_m``).
-        goal_xy: a disc that holds the goal [m] is left out.
+        start_xy: the replanning robot's position [m]. A robot standing inside a disc
+            (closer than ``radius_m``, as a robot queued behind a dead one does) gets
+            a way out: the disc's cells near it (within the depth it stands inside,
+            plus 3 cells) that are no nearer the centre than it (less 1.5 cells) stay
+            open, so it can back away, but not slip round the centre closer than it is.
+        goal_xy: a disc that holds the goal [m] is left out (no path can go round it).
     """
     mask = np.zeros((grid_map.height, grid_map.width), dtype=bool)
     res = grid_map.resolution
+    sx, sy = float(start_xy[0]), float(start_xy[1])
     for cx, cy in np.asarray(centres, dtype=float).reshape(-1, 2):
         if np.hypot(goal_xy[0] - cx, goal_xy[1] - cy) <= radius_m:
             continue
-        r = min(radius_m, float(np.hypot(start_xy[0] - cx, start_xy[1] - cy)) - 1.5 * res)
-        if r <= 0:
-            continue
+        d_start = float(np.hypot(sx - cx, sy - cy))
+        if d_start <= 1.5 * res:
+            continue  # the robot stands on it: nothing sensible to close
         row, col = (int(v) for v in grid_map.world_to_cell(cx, cy))
-        reach = int(np.ceil(r / res)) + 1
+        reach = int(np.ceil(radius_m / res)) + 1
         r0, r1 = max(row - reach, 0), min(row + reach + 1, grid_map.height)
         c0, c1 = max(col - reach, 0), min(col + reach + 1, grid_map.width)
         if r0 >= r1 or c0 >= c1:
             continue  # the disc lies off the map
         rows, cols = np.mgrid[r0:r1, c0:c1]
         x, y = grid_map.cell_to_world(rows, cols)
-        mask[r0:r1, c0:c1] |= np.hypot(x - cx, y - cy) <= r
+        dist = np.hypot(x - cx, y - cy)
+        disc = dist <= radius_m
+        if d_start < radius_m + 1.5 * res:
+            exit_ = (dist >= d_start - 1.5 * res) & (np.hypot(x - sx, y - sy) <= radius_m - d_start + 3 * res)
+            disc &= ~exit_
+        mask[r0:r1, c0:c1] |= disc
     return mask
 
 

@@ -91,8 +91,8 @@ def test_a_robot_standing_close_to_the_blocker_can_still_leave(fleet):
     assert fleet.wait_idle()
     out = fleet.outcomes[-1]
     assert out.error is None and out.revision == 2
-    ahead = out.path.xy[out.path.s > 0.3]
-    assert float(np.hypot(*(ahead - GAP).T).min()) >= 0.6
+    gap = np.hypot(*(out.path.xy - GAP).T)
+    assert gap.min() >= 0.6 and gap[out.path.s > 0.3].min() >= 0.75  # backs away, never slips past
 
 
 def test_a_new_goal_goes_round_a_blocker(fleet):

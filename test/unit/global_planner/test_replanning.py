@@ -122,3 +122,23 @@ def test_penalty_mode_order_one_leaves_the_search_box_to_go_round_the_region():
     for k, path in enumerate(new.orders, start=1):
         assert np.hypot(*(path - region[0]).T).min() >= 0.6, f"order {k} enters the region"
     assert new.length_m > 20.0 and new.xy[:, 1].max() > 8.0  # round by the north corridor
+
+
+def test_closed_blockers_are_closed_for_search_and_fit_in_penalty_mode():
+    planner = _planner()  # penalty mode: the blockers are closed all the same
+    blocker = np.array([[5.0, 1.0]])
+    new = planner.replan("r", START, GOAL, closed_xy=blocker)
+    assert planner.blocker_radius_m == pytest.approx(0.75)
+    assert np.hypot(*(new.xy - blocker[0]).T).min() >= 0.75 - 1e-9
+    # standing 0.6 m from it (inside the disc), the robot still gets a way out, and it backs
+    # away instead of slipping past the blocker closer than the disc (the gap beside it is open)
+    here = (4.4, 1.0)
+    out = planner.replan("r", here, GOAL, closed_xy=blocker)
+    assert np.allclose(out.xy[0], here) and out.xy[:, 1].max() > 4.0  # round by the upper gap
+    gap = np.hypot(*(out.xy - blocker[0]).T)
+    assert gap.min() >= 0.6 - 1e-9 and gap[out.s > 0.3].min() >= 0.75
+    # a blocker parked on the goal is not closed (no way round it): the plain path
+    on_goal = planner.replan("r", START, GOAL, closed_xy=np.array([GOAL]))
+    assert np.allclose(on_goal.xy, planner.plan("r", START, GOAL).xy)
+    with pytest.raises(ValueError, match="closed_xy must be finite"):
+        planner.replan("r", START, GOAL, closed_xy=np.array([[np.nan, 1.0]]))
