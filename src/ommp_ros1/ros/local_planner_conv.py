@@ -48,7 +48,10 @@ def trajectory_to_obstacle(msg: LocalTrajectory, path_xy: Optional[np.ndarray]) 
     t0 = msg.header.stamp.to_sec()
     times = np.array([t0 + p.t for p in msg.points], dtype=float)
     xy = np.array([[p.x, p.y] for p in msg.points], dtype=float).reshape(-1, 2)
-    return TrajectoryObstacle(msg.robot_id, times, xy, float(msg.radius), float(msg.weight), path_xy)
+    first = msg.points[0] if msg.points else None  # where the guard's braking starts
+    state0 = None if first is None else np.array([first.x, first.y, first.v_right, first.v_left, first.theta])
+    return TrajectoryObstacle(msg.robot_id, times, xy, float(msg.radius), float(msg.weight), path_xy,
+                              state0=state0)
 
 
 _OFF_PLAN = (RobotState.STOPPED, RobotState.FAILED, RobotState.IDLE)

@@ -80,3 +80,11 @@ def test_odometry_composed_with_the_start_pose(msgs):
     odom = Odometry()
     odom.pose.pose.position.x, odom.pose.pose.position.y = 1.0, 0.5
     assert gp.odom_in_map(odom, (1.0, 2.0, math.pi / 2)) == pytest.approx((0.5, 3.0))
+
+
+def test_a_trajectory_carries_its_first_state_for_the_guard(msgs, conv):
+    traj = trajectory(msgs)
+    traj.points[0].theta, traj.points[0].v_right, traj.points[0].v_left = 0.5, 1.0, 0.8
+    ob = conv.trajectory_to_obstacle(traj, None)
+    assert ob.state0.tolist() == [0.0, 0.0, 1.0, 0.8, 0.5]
+    assert conv.trajectory_to_obstacle(msgs.LocalTrajectory(robot_id="r1"), None).state0 is None
