@@ -37,10 +37,13 @@ import fcntl
 import hashlib
 import json
 import logging
+import math
 import os
 import subprocess
+import threading
 import time
-from dataclasses import asdict, dataclass
+import weakref
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Dict, Optional
 
@@ -126,6 +129,9 @@ def empty_input(config: LocalPlannerConfig, slots: int, sectors: int) -> NlpInpu
 class LocalNlp:
     """One CasADi NLP for (config, K slots) and its solver; reuse it for every solve.
 
+    Objects of the same (config, slots, solver, sectors) in one process share the
+    built NLP and solver (see ``_Built``): the second robot's costs nothing to set up.
+
     Args:
         config: the local planner configuration.
         slots: number of obstacle slots K (absent obstacles are padded far away).
@@ -136,7 +142,17 @@ class LocalNlp:
     def __init__(self, config: LocalPlannerConfig, slots: int, solver: str, sectors: int) -> None:
         self.config, self.slots, self.solver_name, self.sectors = config, slots, solver, sectors
         self.n = config.horizon.matching_points
-        self._build()
+        key = (config, slots, solver, sectors)
+        with _SHARED_LOCK:
+            built = _SHARED.get(key)
+            if built is None:
+                self._build()
+                built = _Built(self)
+                _SHARED[key] = built
+        self._built = built  # keeps the shared parts alive as long as this object lives
+        built.attach(self)
+        # Ipopt's multipliers of this object's last solve: per object (one robot's planner),
+        # never shared, so a robot's solve does not depend on what other robots solved.
         self._lam: Optional[Dict[str, ca.DM]] = None
 
     # ---- construction -------------------------------------------------------------
@@ -239,8 +255,10 @@ class LocalNlp:
 
     def _cache_key(self, problem: str) -> str:
         """Hash of everything the generated code depends on: the serialized problem itself
-        (so a changed formulation never loads stale code), the solver options and versions."""
-        blob = json.dumps([asdict(self.config), self.solver_name, ca.__version__, _OPT_FLAG,
+        (every parameter of the formulation is in it, so a changed formulation never loads
+        stale code), the solver options and versions. Settings the code does not depend
+        on (trigger, priority rules, time limits) share one library."""
+        blob = json.dumps([self.solver_name, ca.__version__, _OPT_FLAG,
                            _solver_options(self.solver_name, self.equality, self.config)],
                           sort_keys=True, default=str)
         return hashlib.sha1((blob + problem).encode()).hexdigest()[:16]
@@ -259,14 +277,15 @@ class LocalNlp:
         if self.solver_name == "ipopt" and self._lam is not None:
             args.update(self._lam)
         start, cpu = time.perf_counter(), time.thread_time()
-        try:
-            sol = self.solver(**args)
-        except RuntimeError as err:  # CasADi raises on evaluation errors (NaN)
-            LOG.debug("solver %s raised: %s", self.solver_name, err)
-            return NlpResult(warm_states, warm_controls, False, f"error: {err}",
-                             time.perf_counter() - start, 0, time.thread_time() - cpu)
+        with self._built.lock:  # the solver and its stats() are shared by every LocalNlp of this key
+            try:
+                sol = self.solver(**args)
+            except RuntimeError as err:  # CasADi raises on evaluation errors (NaN)
+                LOG.debug("solver %s raised: %s", self.solver_name, err)
+                return NlpResult(warm_states, warm_controls, False, f"error: {err}",
+                                 time.perf_counter() - start, 0, time.thread_time() - cpu)
+            stats = self.solver.stats()
         elapsed, cpu = time.perf_counter() - start, time.thread_time() - cpu
-        stats = self.solver.stats()
         w = np.asarray(sol["x"]).ravel()
         # fatrop reports 1 when it stops at its acceptable tolerance; such a point is
         # used only if every constraint holds, which is checked here for all solvers.
@@ -293,6 +312,31 @@ class LocalNlp:
         body = w[: self.n * stride].reshape(self.n, stride)
         states = np.vstack([body[:, :NX], w[self.n * stride: self.n * stride + NX]])
         return states, body[:, NXA:]
+
+
+class _Built:
+    """The parts of a :class:`LocalNlp` that depend only on (config, slots, solver, sectors).
+
+    Every LocalNlp of the same key in a process shares one (a fleet of simulated
+    robots sets up as fast as one robot): the CasADi solver is a function of its
+    arguments only. A LocalNlp's own state (Ipopt's multipliers) stays in it.
+    """
+
+    _NAMES = ("params", "equality", "_constraints", "solver", "lbx", "ubx", "lbg0", "ubg0", "_cbf_rows")
+
+    def __init__(self, nlp: "LocalNlp") -> None:
+        self.parts = {name: getattr(nlp, name) for name in self._NAMES}
+        self.lock = threading.Lock()
+
+    def attach(self, nlp: "LocalNlp") -> None:
+        for name, value in self.parts.items():
+            setattr(nlp, name, value)
+
+
+# Built NLPs by key, alive while some LocalNlp uses them (weak: a test that builds many
+# configurations does not keep every solver in memory).
+_SHARED: "weakref.WeakValueDictionary[tuple, _Built]" = weakref.WeakValueDictionary()
+_SHARED_LOCK = threading.Lock()
 
 
 class _Params:
@@ -344,10 +388,14 @@ def _solver_options(name: str, equality: list, config: LocalPlannerConfig) -> di
                 "fatrop": {"print_level": 0, "max_iter": sc.max_iter, "mu_init": 1e-2,
                            "bound_push": 1e-4, "bound_frac": 1e-4, "tolerance": sc.tolerance,
                            "tol_acceptable": 1e-3, "acceptable_iter": 3}}
-    return {"expand": True, "print_time": False,
-            "ipopt": {"print_level": 0, "sb": "yes", "max_iter": sc.max_iter, "tol": sc.tolerance,
-                      "mu_strategy": "adaptive", "warm_start_init_point": "yes",
-                      "max_wall_time": limit, "acceptable_tol": 1e-3, "acceptable_iter": 3}}
+    ipopt = {"print_level": 0, "sb": "yes", "max_iter": sc.max_iter, "tol": sc.tolerance,
+             "mu_strategy": "adaptive", "warm_start_init_point": "yes",
+             "acceptable_tol": 1e-3, "acceptable_iter": 3}
+    # An infinite limit (the simulator's deterministic budget) leaves only max_iter:
+    # a wall-clock stop would make a solve's outcome depend on the machine's load.
+    if math.isfinite(limit):
+        ipopt["max_wall_time"] = limit
+    return {"expand": True, "print_time": False, "ipopt": ipopt}
 
 
 def _make_solver(name: str, nlp: dict, equality: list, config: LocalPlannerConfig, key: str):

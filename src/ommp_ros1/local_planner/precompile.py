@@ -4,8 +4,10 @@
 compiles the NLP of every slot bucket for the configured solver, both with map
 half-planes (the nodes') and without (open space: tests, benchmarks), into
 ``solver.cache_dir`` (default ``~/.cache/ommp_ros1``). A library already in
-the cache is reused; its name is a hash of the whole configuration, so a
-changed parameter compiles anew rather than loading stale code.
+the cache is reused; its name is a hash of the NLP itself and the solver's
+options, so a changed formulation compiles anew rather than loading stale code,
+while a setting the code does not depend on (trigger, priority rules, time limit)
+keeps the library.
 """
 from __future__ import annotations
 
