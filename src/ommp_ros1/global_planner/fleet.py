@@ -122,6 +122,7 @@ class FleetService:
         self.replan_config = planner.config.replan
         self._blockers: Dict[str, Tuple[XY, str]] = {}  # rid -> (position [m], reason)
         self._forced: Set[str] = set()  # robots with a blocker replan queued
+        self._told: Dict[str, XY] = {}  # blockers whose paths-through were replanned, where
         self._warned: Set[Tuple[str, str]] = set()  # (robot, problem) already reported
         self._lock = threading.Lock()
         self._jobs: "queue.Queue[Optional[tuple]]" = queue.Queue()
@@ -163,13 +164,17 @@ class FleetService:
         self._jobs.put(("replan", robot, (float(position[0]), float(position[1])),
                         np.asarray(avoid_xy, dtype=float).reshape(-1, 2), radius_m, ""))
 
-    def set_blockers(self, blockers: Iterable) -> List[str]:
-        """Set the robots that will not move (items with ``robot``, ``xy``, ``reason``, e.g. ``Blocker``).
+    def set_blockers(self, blockers: Iterable, now_s: Optional[float] = None) -> List[str]:
+        """Set the robots that will not move (items with ``robot``, ``xy``, ``reason``, ``since_s``).
 
-        A blocker that is not a robot of the fleet, or stands off the map or at a
-        non-finite position, is logged once (naming it) and left out; everything
-        else goes on as before. Every robot whose remaining path runs through a
-        blocker that is new (or has moved by more than a cell) gets a replan.
+        Every blocker is closed at once in the other robots' replans and new-goal
+        plans. A blocker that is not a robot of the fleet, or stands off the map or
+        at a non-finite position, is logged once (naming it) and left out; nothing
+        else changes. Once a blocker has held for ``replan.blocked_after_s``
+        (``now_s - since_s``; at once when ``now_s`` is None), every robot whose
+        remaining path runs through it gets a replan, once per place it blocks:
+        an unresponsive robot is told after 0.5 s, and a planner that pauses at
+        start-up must not reroute the others for good.
 
         Returns:
             The robots given a replan by this call.
@@ -178,12 +183,15 @@ class FleetService:
         for b in blockers:
             usable = self._usable_blocker(str(b.robot), b.xy)
             if usable is not None:
-                fresh[str(b.robot)] = (usable, str(b.reason))
+                held = now_s is None or now_s - float(b.since_s) >= self.replan_config.blocked_after_s
+                fresh[str(b.robot)] = (usable, str(b.reason), held)
         res = self.planner.map.resolution
         with self._lock:
-            new = {rid: xy for rid, (xy, _) in fresh.items() if rid not in self._blockers
-                   or math.dist(xy, self._blockers[rid][0]) > res}
-            self._blockers = fresh
+            self._blockers = {rid: (xy, why) for rid, (xy, why, _) in fresh.items()}
+            self._told = {rid: xy for rid, xy in self._told.items() if rid in fresh}
+            new = {rid: xy for rid, (xy, _, held) in fresh.items() if held and (
+                rid not in self._told or math.dist(xy, self._told[rid]) > res)}
+            self._told.update(new)
             if not new:
                 return []
             waiting = [(rid, self._path[rid], self._progress[rid].last_xy or self._start[rid])
@@ -193,8 +201,7 @@ class FleetService:
         for rid, path, here in waiting:
             through = self._through(path, here, new)
             if through:
-                why = "its path runs through " + ", ".join(
-                    f"{b} ({fresh[b][1]})" for b in through)
+                why = "its path runs through " + ", ".join(f"{b} ({fresh[b][1]})" for b in through)
                 with self._lock:
                     self._forced.add(rid)
                 self._jobs.put(("replan", rid, here, np.empty((0, 2)), None, why))

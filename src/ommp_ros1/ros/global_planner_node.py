@@ -271,7 +271,7 @@ class GlobalPlannerNode:
             out.obstacles.append(MovingObstacle(id=b.robot, radius=float(self.robot_radius), points=points))
         self.pub_unresponsive.publish(out)
         blockers = self.tracker.blockers(now)
-        sent = self.service.set_blockers(blockers)
+        sent = self.service.set_blockers(blockers, now)
         if sent:
             rospy.loginfo(f"global_planner: robots that will not move: "
                           f"{', '.join(f'{b.robot} ({b.reason})' for b in blockers)}; replanning "

@@ -122,3 +122,23 @@ def test_unknown_and_off_map_blockers_are_logged_and_change_nothing(fleet, caplo
     # a usable blocker afterwards works as usual
     assert fleet.set_blockers([Blocker("c", GAP, "unresponsive", 0.0)]) == ["a"]
     assert fleet.wait_idle()
+
+
+def test_paths_through_a_blocker_are_replanned_once_it_has_held(fleet):
+    old = fleet.path("a")
+    fleet.update_state("a", *old.xy[20], 1.0)
+    c = Blocker("c", GAP, "unresponsive", 10.0)  # its last state came at 10 s
+    assert fleet.set_blockers([c], now_s=10.6) == []  # a pause, perhaps: not yet
+    assert fleet.blockers() == {"c": GAP}  # but a replan asked for now closes it already
+    fleet.replan("a", tuple(old.xy[20]), np.empty((0, 2)), None)
+    assert fleet.wait_idle()
+    assert fleet.outcomes[-1].reason and _gap(fleet.path("a")) >= 0.7
+    fleet.set_blockers([], now_s=11.0)  # it came back; dies again later
+    fleet.update_state("a", *old.xy[20], 12.0)
+    fleet.set_goal("a", (9.0, 2.6))  # the old way, through the gap
+    assert fleet.wait_idle() and _gap(fleet.path("a")) < 0.7
+    c = Blocker("c", GAP, "unresponsive", 20.0)
+    assert fleet.set_blockers([c], now_s=21.0) == []
+    assert fleet.set_blockers([c], now_s=23.1) == ["a"]  # held 3 s (replan.blocked_after_s)
+    assert fleet.set_blockers([c], now_s=23.2) == []  # once
+    assert fleet.wait_idle() and _gap(fleet.path("a")) >= 0.7
