@@ -3,9 +3,9 @@
 The paper's replanning avoids where the *moving* robots will be. A robot whose
 local planner died (its ``state`` went stale) or that has been STOPPED or FAILED
 for ``blocked_after_s`` will not move out of the way, so the global planner
-closes a disc around it in every other robot's replan and replans, without
-waiting for their flags, the robots whose remaining path runs through it
-(``FleetService.set_blockers``).
+closes a disc around it in every other robot's replan and, once it has held for
+``blocked_after_s``, replans without waiting for their flags the robots whose
+remaining path runs through it (``FleetService.set_blockers``).
 
 Robots that ARRIVED are not blockers: their local planner still runs, their
 weight is 0 (the lowest priority), so the paper's rule makes them yield. WAITING

@@ -118,7 +118,9 @@ class ReplanConfig:
         pace_window_s: without a fresh trajectory, the pace is the robot's progress
             along its path over this many seconds of states [s].
         blocked_after_s: a robot whose state has been STOPPED or FAILED this long is,
-            like an unresponsive one, a closed region in the others' replans [s].
+            like an unresponsive one, a closed region in the others' replans; a
+            blocker this old (an unresponsive one: since its last state) reroutes
+            the robots whose paths run through it without their request [s].
         blocker_margin_m: a blocked robot's closed disc has radius two robot radii
             plus this margin [m].
     """

@@ -21,11 +21,11 @@ a detour wins once it is faster (the simulator's ``_optimised_time`` alike).
 
 Blockers (``set_blockers``: unresponsive robots, robots stopped for long, see
 ``blockers.py``) are closed discs in every other robot's replans and new-goal
-plans. A robot whose remaining path runs through a new blocker is replanned at
-once, without waiting for its own replan flag (the flag rises only after the
-local planner's stall time, and only once per path), and such a path is replaced
-without the travel-time comparison: a path through a robot that will not move
-never arrives, whatever the estimate says.
+plans. Once a blocker has held for ``replan.blocked_after_s``, a robot whose
+remaining path runs through it is replanned without waiting for its own replan
+flag (the flag rises only after the local planner's stall time, and only once
+per path), and such a path is replaced without the travel-time comparison: a
+path through a robot that will not move never arrives, whatever the estimate says.
 """
 from __future__ import annotations
 

@@ -15,8 +15,9 @@ Parameters:
 Robots that will not move -- unresponsive ones, and robots whose state has been
     STOPPED or FAILED for ``planner/replan/blocked_after_s`` -- are closed discs in
     every other robot's replans (whatever the request's regions: a local planner
-    leaves an unresponsive robot out of its request), and a robot whose path runs
-    through a new one is replanned at once (``FleetService.set_blockers``).
+    leaves an unresponsive robot out of its request), and once one has held for
+    ``blocked_after_s`` every robot whose path runs through it is replanned without
+    waiting for its own request (``FleetService.set_blockers``).
 A replan request whose ``robot_id`` is not the robot of its topic, or whose frame
     is not ~frame_id, is logged (naming the robot) and ignored; unknown names among
     its ``blocking_robots`` are logged and the request is served (its regions are
