@@ -24,6 +24,8 @@ Publishes: ``local_trajectory`` (LocalTrajectory, 20 Hz, with the solve's figure
     ``replan_request`` (ReplanRequest, when the trigger rises), ``wheel_cmd``
     (WheelCommand, 200 Hz). A bad configuration ends the node with a fatal log and
     exit status 1; a bad input message is logged (throttled) and the robot stops.
+A received map is prepared (its NLP built or loaded) before it is used; until then,
+or for good if it cannot be, the robot is in a controlled stop saying why.
 """
 from __future__ import annotations
 
@@ -109,6 +111,7 @@ class LocalPlannerNode:
         self.planner = LocalPlanner(config, None, self.robot_id)
         self.source = WheelCommandSource(config)
         self.stopped_reason = ""
+        self.map_pending = ""  # why there is no planner for the received map yet ('' = none pending)
         self.replan_sent_for = -1
         self.clock = PeriodClock(1.0 / config.horizon.solve_hz)
         self.pub_traj = rospy.Publisher("local_trajectory", LocalTrajectory, queue_size=1)
@@ -141,12 +144,22 @@ class LocalPlannerNode:
             self.path, self.reference, self.path_time = msg, reference, rospy.get_time()
 
     def on_map(self, msg: OccupancyGrid) -> None:
-        grid = msg_to_grid(msg, f"{self.parent}map")
-        planner = LocalPlanner(self.config, grid, self.robot_id)
-        planner.prepare()  # builds (or loads compiled) solvers before it is swapped in
+        # Until the map's planner is ready the robot stays stopped: solving on without the
+        # map would ignore its walls, and compile the map-less NLP (minutes) in the timer.
+        with self.lock:
+            self.map_pending = "preparing the local NLP for the map"
+        try:
+            grid = msg_to_grid(msg, f"{self.parent}map")
+            planner = LocalPlanner(self.config, grid, self.robot_id)
+            planner.prepare()  # builds (or loads compiled) solvers before it is swapped in
+        except OmmpError as err:
+            rospy.logerr("local_planner %s: %smap unusable: %s", self.robot_id, self.parent, err)
+            with self.lock:
+                self.map_pending = f"{self.parent}map unusable: {err}"
+            return
         with self.lock:
             planner.previous, planner.last_solved = self.planner.previous, self.planner.last_solved
-            self.planner = planner
+            self.planner, self.map_pending = planner, ""
 
     def on_moving(self, msg: MovingObstacleArray) -> None:
         try:
@@ -198,6 +211,8 @@ class LocalPlannerNode:
     # ---- timers -------------------------------------------------------------------
     def stale(self, now: float) -> str:
         """Why the inputs cannot be trusted now ('' if they can)."""
+        if self.map_pending:
+            return self.map_pending
         if self.state is None or now - self.odom_time > self.odom_timeout:
             return f"odometry stale (none for {self.odom_timeout:.2f} s)"
         if self.reference is None:
