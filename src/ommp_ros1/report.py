@@ -239,6 +239,15 @@ def _solve_block(rows: np.ndarray) -> Dict[str, object]:
             "cycle_ms": quantiles_ms(rows[:, 4])}
 
 
+def _in_window(solves, start_s: float, end_s: float) -> np.ndarray:
+    """Rows of ``solves`` stamped in [start_s, end_s], by stamp; the first one's missed periods
+    are cut to those after ``start_s`` (they lie between the previous solve and it)."""
+    rows = np.array(sorted(r for r in solves if start_s <= r[0] <= end_s), dtype=float).reshape(-1, 7)
+    if len(rows) and math.isfinite(start_s):
+        rows[0, 5] = min(rows[0, 5], math.floor((rows[0, 0] - start_s) / rows[0, 6] + 1e-9))
+    return rows
+
+
 def solve_figures(data: BagData, start_s: float = -math.inf, end_s: float = math.inf) -> Optional[dict]:
     """The local planners' period figures of solves stamped in [start_s, end_s] (bag time [s]).
 
@@ -250,8 +259,7 @@ def solve_figures(data: BagData, start_s: float = -math.inf, end_s: float = math
     the time from the period's scheduled start to publication. Fleet-wide figures,
     then ``robots`` per robot. None if the bag has no solve figures.
     """
-    per = {t.id: np.array([r for r in t.solves if start_s <= r[0] <= end_s], dtype=float).reshape(-1, 7)
-           for t in data.robots}
+    per = {t.id: _in_window(t.solves, start_s, end_s) for t in data.robots}
     if not any(len(rows) for rows in per.values()):
         return None
     rows = np.concatenate([r for r in per.values() if len(r)])

@@ -234,6 +234,9 @@ def test_solve_figures_keep_a_time_window(bag):
     assert (first["solves"], first["late"], first["fallbacks"]) == (20, 0, 2)
     assert first["within_period"] == 1.0
     assert solve_figures(data, 200.0, 300.0) is None  # no solve in it
+    # r0's solve 30 (102.51 s) follows a period without a solve: in the window only if it began in it
+    assert solve_figures(data, 102.5, 110.0)["missed_periods"] == 0
+    assert solve_figures(data, 102.44, 110.0)["missed_periods"] == 1
 
 
 def test_a_bag_from_before_the_solve_figures_still_reads(tmp_path):

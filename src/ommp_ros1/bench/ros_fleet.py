@@ -3,9 +3,11 @@
 For each N of ``--robots`` (default 2 4 6 8) it brings up the whole stack as
 ``make demo`` does -- ``roslaunch ommp_ros1 fleet.launch scenario:=S robots:=N``,
 headless, on its own master port and loopback CAN bus port, with a fresh
-ROS_HOME and ROS_HOSTNAME=127.0.0.1 -- waits until every robot is up, records
-the fleet's bag for ``--duration`` seconds after the robots start moving, stops
-the fleet and reads the bag (``ommp_ros1.report``, no rospy). Per N it prints:
+ROS_HOME and ROS_HOSTNAME=127.0.0.1 -- waits until every robot's planner is
+running (its first solved local trajectory: a robot whose NLP is not compiled or
+loaded yet is up but stopped), records the fleet's bag for ``--duration``
+seconds from then, stops the fleet and reads the bag (``ommp_ros1.report``, no
+rospy; the window starts at the last robot's first solved plan). Per N it prints:
 
 * within: the share of local solve periods whose plan was published within the
   period (1 / solve_hz = 50 ms), over every robot's periods in the window
@@ -49,8 +51,7 @@ HELP = "the fleet over ROS for N = 2, 4, 6, 8 robots: solves within their period
 ROOT = Path(__file__).resolve().parents[3]
 TARGET_SHARE = 0.99  # the issue's ">= 99 % of local solves within their period"
 TARGET_HZ, TARGET_TOL = 200.0, 0.01  # 0x111 at 200 Hz +- 1 %
-_MOVING_MPS = 0.05  # a wheel faster than this: the robot has started [m/s]
-_MARGIN_S = 10.0  # recorded beyond the window: robots start moving a little after they are up [s]
+_MARGIN_S = 3.0  # recorded beyond the window [s]
 _UP = re.compile(r"fleet_spawner: robot (\S+) is up")
 _DOWN = re.compile(r"fleet_spawner: robot ([^\s:]+)(?: did not come up|: .*the robot is stopped)")
 
@@ -116,8 +117,10 @@ class FleetRun:
                         f"scenario:={scenario} robots:={robots} can_port:={_free_port()} viz:=false "
                         f"record:={self.bag} startup_timeout:={start_limit_s:.0f}")
         self.proc: Optional[subprocess.Popen] = None
+        self.started = 0.0
 
     def start(self) -> None:
+        self.started = time.monotonic()
         with open(self.log, "w", encoding="utf-8") as log:
             self.proc = subprocess.Popen(["bash", "-c", self.command], cwd=ROOT, env=self.env, stdout=log,
                                          stderr=subprocess.STDOUT, start_new_session=True)
@@ -130,15 +133,32 @@ class FleetRun:
         """Seconds until every robot is up; BenchError if one fails, the launch ends or time runs out."""
         began = time.monotonic()
         while time.monotonic() - began < self.start_limit:
-            text = self.log.read_text(encoding="utf-8", errors="replace")
-            if self.failures():
-                raise BenchError(f"N = {self.robots}: {self.failures()[0]}; see {self.log}")
+            text, failed = self.log.read_text(encoding="utf-8", errors="replace"), self.failures()
+            if failed:
+                raise BenchError(f"N = {self.robots}: {failed[0]}; see {self.log}")
             if self.proc.poll() is not None:
                 raise BenchError(f"N = {self.robots}: roslaunch ended ({self.proc.returncode}); see {self.log}")
             if len(set(_UP.findall(text))) >= self.robots:
                 return time.monotonic() - began
             time.sleep(0.5)
         raise BenchError(f"N = {self.robots}: not every robot up after {self.start_limit:.0f} s; see {self.log}")
+
+    def wait_solving(self, ids: List[str]) -> None:
+        """Until each robot has published a solved local trajectory (rostopic, one per robot; retried
+        if it fails, e.g. while the messages are being rebuilt)."""
+        waits = " ".join(f"until rostopic echo -n 1 --filter 'm.status == 0' /{rid}/local_trajectory "
+                         f">/dev/null 2>&1; do sleep 1; done &" for rid in ids)
+        watch = subprocess.Popen(["bash", "-c", f"source scripts/env.sh || exit 1; {waits} wait"], cwd=ROOT,
+                                 env=self.env, stdout=subprocess.DEVNULL, start_new_session=True)
+        try:
+            code = watch.wait(timeout=self.start_limit)
+        except subprocess.TimeoutExpired:
+            os.killpg(watch.pid, signal.SIGKILL)  # the watchers this call started
+            watch.wait()
+            raise BenchError(f"N = {self.robots}: not every robot solving after {self.start_limit:.0f} s; "
+                             f"see {self.log}") from None
+        if code:
+            raise BenchError(f"N = {self.robots}: cannot watch the robots (scripts/env.sh failed: {code})")
 
     def stop(self) -> None:
         """SIGINT to roslaunch (it stops its nodes, the bag is closed), then the session if needed."""
@@ -153,12 +173,9 @@ class FleetRun:
 
 
 def _start_time(data: BagData) -> Optional[float]:
-    """Bag time [s] when every robot is up (has a state) and one has started moving."""
-    firsts = [t.poses[0][0] for t in data.robots if t.poses]
-    moving = [w[0] for t in data.robots for w in t.wheels if max(abs(w[1]), abs(w[2])) > _MOVING_MPS]
-    if len(firsts) < len(data.robots) or not moving:
-        return None
-    return max(max(firsts), min(moving))
+    """Stamp [s] of the last robot's first solved plan: from then on every planner runs."""
+    firsts = [min((r[0] for r in t.solves if r[1] == 0), default=None) for t in data.robots]
+    return None if not firsts or None in firsts else max(firsts)
 
 
 def _en_route(data: BagData) -> BagData:
@@ -166,8 +183,7 @@ def _en_route(data: BagData) -> BagData:
     robots = []
     for t in data.robots:
         until = math.inf if t.arrived_t is None else t.arrived_t
-        robots.append(RobotTrack(t.id, poses=t.poses, wheels=t.wheels, arrived_t=t.arrived_t,
-                                 solves=[r for r in t.solves if r[0] <= until]))
+        robots.append(RobotTrack(t.id, arrived_t=t.arrived_t, solves=[r for r in t.solves if r[0] <= until]))
     return BagData(data.path, data.namespace, robots, data.grid, data.start_s, data.end_s)
 
 
@@ -187,11 +203,10 @@ def measure(data: BagData, duration_s: float) -> dict:
     """The figures of one recorded run (see module doc), from the bag alone."""
     start = _start_time(data)
     if start is None:
-        raise BenchError(f"{data.path}: the robots never all came up and moved")
+        raise BenchError(f"{data.path}: not every robot published a solved local trajectory "
+                         f"(with solve figures)")
     end = min(start + duration_s, data.end_s)
     solves = solve_figures(data, start, end)
-    if solves is None:
-        raise BenchError(f"{data.path}: no local trajectories with solve figures in the window")
     route = solve_figures(_en_route(data), start, end)
     arrived = sum(1 for t in data.robots if t.arrived_t is not None and t.arrived_t <= end)
     return {"window_s": round(end - start, 2), "arrived": arrived, "solves": solves,
@@ -218,6 +233,8 @@ def _run_one(args: argparse.Namespace, n: int, folder: Path) -> dict:
     run.start()
     try:
         up_s = run.wait_up()
+        run.wait_solving([r.id for r in load_named(args.scenario, n).robots])
+        solving_s = time.monotonic() - run.started
         (busy0, cpu0), fleet0, wall0 = _cpu_times(), _session_cpu_s(run.proc.pid), time.monotonic()
         time.sleep(args.duration + _MARGIN_S)
         (busy1, cpu1), fleet1, wall1 = _cpu_times(), _session_cpu_s(run.proc.pid), time.monotonic()
@@ -227,7 +244,7 @@ def _run_one(args: argparse.Namespace, n: int, folder: Path) -> dict:
     if not run.bag.is_file():
         raise BenchError(f"N = {n}: no bag {run.bag} (rosbag did not close it); see {run.log}")
     fig = measure(read_bag(run.bag, "/"), args.duration)
-    fig.update({"robots": n, "up_s": round(up_s, 1), "robot_failures": died,
+    fig.update({"robots": n, "up_s": round(up_s, 1), "solving_s": round(solving_s, 1), "robot_failures": died,
                 "load": {"fleet_cores": round((fleet1 - fleet0) / (wall1 - wall0), 2),
                          "machine_busy": round((busy1 - busy0) / max(cpu1 - cpu0, 1), 3),
                          "loadavg_1min": round(load1, 2), "cores": os.cpu_count()}})
