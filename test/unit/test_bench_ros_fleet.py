@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import pytest
 
-from ommp_ros1.bench.ros_fleet import BenchError, measure, slipped
+from ommp_ros1.bench.ros_fleet import BenchError, descendants, measure, slipped
 from ommp_ros1.report import read_bag
 
 pytest.importorskip("rosbags.rosbag1")
@@ -56,3 +56,10 @@ def test_a_bag_without_solve_figures_is_named(tmp_path):
     bag = write_bag(tmp_path / "old.bag", solves=False)
     with pytest.raises(BenchError, match="old.bag: not every robot published a solved local trajectory"):
         measure(read_bag(bag), 2.0)
+
+
+def test_the_fleets_processes_are_its_launchs_process_tree():
+    # pid: (parent, CPU): roslaunch 10 started 11 (the spawner, which started 12) and 13; 20 is someone else's
+    table = {1: (0, 5), 10: (1, 1), 11: (10, 2), 12: (11, 3), 13: (10, 1), 20: (1, 4)}
+    assert sorted(descendants(10, table)) == [10, 11, 12, 13]
+    assert descendants(99, table) == [99]

@@ -29,6 +29,7 @@ the JSON stay in ``--keep`` (default ``out/bench/ros_fleet_<time>``); ``--out``
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -86,20 +87,39 @@ def _cpu_times() -> tuple:
     return sum(fields) - idle, sum(fields)
 
 
-def _session_cpu_s(sid: int) -> float:
-    """CPU seconds (user + system) of the live processes in session ``sid`` (the fleet's)."""
-    total = 0
+def _processes() -> Dict[int, tuple]:
+    """{pid: (parent pid, user + system CPU jiffies)} of the machine's live processes (/proc)."""
+    out = {}
     for entry in os.listdir("/proc"):
         if not entry.isdigit():
             continue
         try:
             with open(f"/proc/{entry}/stat", encoding="ascii", errors="replace") as stream:
-                fields = stream.read().rsplit(")", 1)[1].split()
+                fields = stream.read().rsplit(")", 1)[1].split()  # after "(comm)": state ppid ... utime stime
         except OSError:
-            continue  # the process ended meanwhile
-        if int(fields[3]) == sid:  # fields after "comm)": state ppid pgrp session ... utime(11) stime(12)
-            total += int(fields[11]) + int(fields[12])
-    return total / os.sysconf("SC_CLK_TCK")
+            continue  # it ended meanwhile
+        out[int(entry)] = (int(fields[1]), int(fields[11]) + int(fields[12]))
+    return out
+
+
+def descendants(root: int, table: Optional[Dict[int, tuple]] = None) -> List[int]:
+    """``root`` and every process below it (roslaunch gives each node its own session)."""
+    table = _processes() if table is None else table
+    children: Dict[int, List[int]] = {}
+    for pid, (ppid, _) in table.items():
+        children.setdefault(ppid, []).append(pid)
+    found, todo = [], [root]
+    while todo:
+        pid = todo.pop()
+        found.append(pid)
+        todo += children.get(pid, [])
+    return found
+
+
+def _tree_cpu_s(root: int) -> float:
+    """CPU seconds used so far by ``root`` and its live descendants (the fleet)."""
+    table = _processes()
+    return sum(table[p][1] for p in descendants(root, table) if p in table) / os.sysconf("SC_CLK_TCK")
 
 
 class FleetRun:
@@ -153,10 +173,12 @@ class FleetRun:
         try:
             code = watch.wait(timeout=self.start_limit)
         except subprocess.TimeoutExpired:
-            os.killpg(watch.pid, signal.SIGKILL)  # the watchers this call started
-            watch.wait()
             raise BenchError(f"N = {self.robots}: not every robot solving after {self.start_limit:.0f} s; "
                              f"see {self.log}") from None
+        finally:
+            if watch.poll() is None:  # timed out or interrupted: end the watchers this call started
+                os.killpg(watch.pid, signal.SIGKILL)
+                watch.wait()
         if code:
             raise BenchError(f"N = {self.robots}: cannot watch the robots (scripts/env.sh failed: {code})")
 
@@ -164,11 +186,14 @@ class FleetRun:
         """SIGINT to roslaunch (it stops its nodes, the bag is closed), then the session if needed."""
         if self.proc is None or self.proc.poll() is not None:
             return
+        left = descendants(self.proc.pid)
         self.proc.send_signal(signal.SIGINT)
         try:
             self.proc.wait(timeout=60)
         except subprocess.TimeoutExpired:
-            os.killpg(self.proc.pid, signal.SIGKILL)  # the session this run started, nothing else
+            for pid in left:  # the processes this run started, by id, nothing else
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(pid, signal.SIGKILL)
             self.proc.wait()
 
 
@@ -235,9 +260,9 @@ def _run_one(args: argparse.Namespace, n: int, folder: Path) -> dict:
         up_s = run.wait_up()
         run.wait_solving([r.id for r in load_named(args.scenario, n).robots])
         solving_s = time.monotonic() - run.started
-        (busy0, cpu0), fleet0, wall0 = _cpu_times(), _session_cpu_s(run.proc.pid), time.monotonic()
+        (busy0, cpu0), fleet0, wall0 = _cpu_times(), _tree_cpu_s(run.proc.pid), time.monotonic()
         time.sleep(args.duration + _MARGIN_S)
-        (busy1, cpu1), fleet1, wall1 = _cpu_times(), _session_cpu_s(run.proc.pid), time.monotonic()
+        (busy1, cpu1), fleet1, wall1 = _cpu_times(), _tree_cpu_s(run.proc.pid), time.monotonic()
         load1, died = os.getloadavg()[0], run.failures()
     finally:
         run.stop()
@@ -280,9 +305,10 @@ def run(args: argparse.Namespace) -> int:
         raise SystemExit("bench ros_fleet: --duration must be > 0 and every N >= 1")
     for n in args.robots:
         load_named(args.scenario, n)  # a bad scenario or count fails before any launch
-    keep = Path(args.keep or ROOT / "out" / "bench" / time.strftime("ros_fleet_%Y%m%d_%H%M%S"))
-    print(f"{args.scenario}, N = {' '.join(map(str, args.robots))}, {args.duration:.0f} s after the robots "
-          f"start moving; {os.cpu_count()} cores; bags and logs in {keep}")
+    # absolute: the nodes run in ROS_HOME, and the bag and logs are named from there
+    keep = Path(args.keep or ROOT / "out" / "bench" / time.strftime("ros_fleet_%Y%m%d_%H%M%S")).resolve()
+    print(f"{args.scenario}, N = {' '.join(map(str, args.robots))}, {args.duration:.0f} s from the last robot's "
+          f"first solved plan; {os.cpu_count()} cores; bags and logs in {keep}")
     print(_HEAD, flush=True)
     figures, first_slip, failed = [], None, []
     for n in args.robots:
