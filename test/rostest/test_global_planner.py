@@ -196,13 +196,15 @@ class GlobalPlannerNodeTest(unittest.TestCase):
         self.assertTrue(self.paths[rid][-1][1].replanned)
         gap = np.hypot(*(self._xy(rid) - spot).T).min()
         self.assertGreaterEqual(gap, 0.7, f"the new path passes {gap:.3f} m from {dead}")
-        with self.lock:
-            messages = [m.message for t, m in self.status[rid] if t > t0]
-        self.assertTrue(any(f"runs through {dead} (unresponsive)" in m for m in messages), messages)
+        # the status follows the path message
+        self.assertTrue(self._wait(lambda: any(t > t0 and f"runs through {dead} (unresponsive)" in m.message
+                                               for t, m in self.status[rid]), 10.0),
+                        [m.message for t, m in self.status[rid] if t > t0])
 
     def test_6_bad_replan_requests_and_an_unresponsive_robot_off_the_map_are_logged(self):
         rid = self.ids[3]
         self.assertTrue(self._wait(lambda: self.paths[rid] and self.status[rid]))
+        time.sleep(1.0)  # let earlier tests' last statuses arrive
         revisions = {i: self.paths[i][-1][1].revision for i in self.ids}
         t0 = time.monotonic()
         for named in ("zz", self.ids[0]):

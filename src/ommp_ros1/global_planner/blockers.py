@@ -9,8 +9,12 @@ remaining path runs through it (``FleetService.set_blockers``).
 
 Robots that ARRIVED are not blockers: their local planner still runs, their
 weight is 0 (the lowest priority), so the paper's rule makes them yield. WAITING
-robots yield to someone and move again; IDLE robots (no path yet) are what every
-robot is at start-up, while the local planners compile their solvers.
+robots yield to someone and move again. A robot that has never been MOVING is
+not a blocker either: at start-up every local planner is IDLE, then STOPPED
+while it prepares its NLP (minutes on a cold solver cache), and may fall silent
+for a moment; closing it then would reroute the others round its start for good.
+(A robot that dies before it ever moved is still published on
+``unresponsive_robots``, so the local planners avoid it.)
 
 ``BlockerTracker`` is fed by the node's callbacks (any thread) and queried by
 its timer; time is the caller's clock [s], positions are map-frame [m].
@@ -48,6 +52,7 @@ class _Seen:
     xy: XY
     status: str
     status_since_s: float
+    started: bool  # it has been MOVING at least once
 
 
 class BlockerTracker:
@@ -70,7 +75,8 @@ class BlockerTracker:
         with self._lock:
             last = self._seen.get(robot)
             since = last.status_since_s if last is not None and last.status == status else now_s
-            self._seen[robot] = _Seen(now_s, (float(xy[0]), float(xy[1])), status, since)
+            started = status == "moving" or (last is not None and last.started)
+            self._seen[robot] = _Seen(now_s, (float(xy[0]), float(xy[1])), status, since, started)
 
     def observe_odometry(self, robot: str, xy: XY) -> None:
         """Record where a robot's base driver says it is, in the map frame [m]."""
@@ -85,10 +91,14 @@ class BlockerTracker:
                     if now_s - seen.received_s > self.state_timeout_s]
 
     def blockers(self, now_s: float) -> List[Blocker]:
-        """Unresponsive robots and robots STOPPED or FAILED for ``blocked_after_s``, by id."""
-        out = {b.robot: b for b in self.unresponsive(now_s)}
+        """Robots that have moved and are now unresponsive, or STOPPED or FAILED for ``blocked_after_s``, by id."""
+        with self._lock:
+            started = {rid for rid, seen in self._seen.items() if seen.started}
+        out = {b.robot: b for b in self.unresponsive(now_s) if b.robot in started}
         with self._lock:
             for rid, seen in sorted(self._seen.items()):
+                if not seen.started:
+                    continue
                 if rid not in out and seen.status in STOPPED_STATUSES and \
                         now_s - seen.status_since_s >= self.blocked_after_s:
                     out[rid] = Blocker(rid, seen.xy, seen.status, seen.status_since_s)

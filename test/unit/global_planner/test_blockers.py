@@ -19,6 +19,8 @@ GAP = (5.0, 1.0)
 
 def test_tracker_unresponsive_at_odometry_and_stopped_for_long():
     t = BlockerTracker(state_timeout_s=0.5, blocked_after_s=3.0)
+    for rid, xy in (("a", (1.0, 1.0)), ("b", (2.0, 2.0)), ("c", (3.0, 3.0))):
+        t.observe_state(rid, xy, "moving", -1.0)
     t.observe_state("a", (1.0, 1.0), "moving", 0.0)
     t.observe_state("b", (2.0, 2.0), "stopped", 0.0)
     t.observe_state("c", (3.0, 3.0), "arrived", 0.0)
@@ -34,6 +36,19 @@ def test_tracker_unresponsive_at_odometry_and_stopped_for_long():
     t.observe_state("b", (2.0, 2.0), "moving", 3.1)  # it moves again: no longer a blocker
     t.observe_state("b", (2.0, 2.0), "stopped", 3.2)  # and a new stop starts its clock again
     assert [b.robot for b in t.blockers(3.3)] == ["a"]
+
+
+def test_tracker_a_robot_that_never_moved_is_starting_up_not_blocking():
+    t = BlockerTracker(state_timeout_s=0.5, blocked_after_s=3.0)
+    for now in np.arange(0.0, 60.0, 0.1):  # preparing its NLP: STOPPED for a minute
+        t.observe_state("d", (4.0, 4.0), "stopped", now)
+        t.observe_state("e", (5.0, 5.0), "idle", now)
+    assert t.blockers(60.0) == []
+    assert [b.robot for b in t.unresponsive(70.0)] == ["d", "e"]  # still published for the local planners
+    assert t.blockers(70.0) == []
+    t.observe_state("d", (4.0, 4.0), "moving", 71.0)
+    t.observe_state("d", (4.5, 4.0), "failed", 72.0)
+    assert [(b.robot, b.xy) for b in t.blockers(75.0)] == [("d", (4.5, 4.0))]
 
 
 @pytest.fixture
