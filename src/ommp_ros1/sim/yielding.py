@@ -1,38 +1,51 @@
 """The yielding rule: beyond the paper, what resolves symmetric swaps, single lanes and junctions.
 
 OM-MP as published lets the higher-priority robot ignore the lower one, which
-must get out of the way by itself. In a corridor it cannot: it either collides
-(the higher robot drives into it) or both stop for good, and with weights that
+must get out of the way by itself. In a corridor it cannot: both stop for good
+(the local planners' guard keeps the higher robot off the lower one's braking
+disc, so they no longer collide, but neither can pass), and with weights that
 change as robots move, the order can flip back and forth (the oscillation the
-paper's Discussion admits). The rule has three parts:
+paper's Discussion admits). The rule, applied by the fleet every solve period:
 
-1. **Guard.** A robot also avoids lower-priority neighbours closer than
-   ``GUARD_M`` (their trajectories become obstacles of unknown priority), so
-   nobody drives into a robot that cannot escape. Farther away the paper's
-   rule is unchanged.
-2. **Give way.** A robot that made no progress for ``yield_after_s`` next to a
-   higher-priority neighbour that blocks it (closer than ``BLOCK_M``) is sent to
-   a *refuge*: the nearest free place, reachable without passing the blocker,
-   that is clear of the blocker's path ahead by two radii plus a margin. It
-   drives there on a path from the global planner and waits.
-3. **Lock.** While the two interact, their order is fixed (the blocker first),
-   so the weights cannot flip it. The yielding robot returns to its goal once
-   the blocker has gone by (moved on ``PASS_M`` towards its goal, arrived, or
-   left the communication radius).
+1. **A fixed resolution order.** Conflicts are settled by the paper's weights
+   at t = 0 (the longest planned path first, ties by id; ``--priority id``: the
+   robots file's order), fixed for the whole run, so no conflict can be
+   undone by weights that changed meanwhile.
+2. **Clear the leader's way.** When a robot (the *leader*) has made no
+   progress for ``yield_after_s``, every lower-ranked robot that *obstructs*
+   it is sent to a *refuge*. Obstructing means standing on the leader's path
+   ahead (or within ``BLOCK_M`` of it) and heading back along that path
+   towards the leader: a head-on robot obstructs, one driving the same way or
+   crossing does not (it moves off by itself). A refuge is the nearest place,
+   reachable without passing the leader, that is clear of the leader's whole
+   remaining path and of the other refuges by two radii plus a margin
+   (preferably clear of every higher-ranked robot's path too). The obstructor
+   drives there on a global path that avoids the leader's disc, and waits.
+   The robots farthest from the leader choose first, so a queue backs off in
+   order. A robot that gives way to one leader is handed to a higher-ranked
+   leader it obstructs.
+3. **Lock until passed.** While a robot gives way, the order of the pair is
+   fixed (the leader first) in both local planners. It returns to its goal
+   only once the leader has gone past its refuge (the leader is nearer its own
+   goal, through free space, than the refuge is) or has arrived.
 
-Why it resolves the three families: in a group of blocked robots the one
-ranked first gives way to nobody, and every robot in its way leaves its path
-for a refuge, so it progresses and eventually passes (the order is locked, so
-it stays first); the rest is the same argument on a smaller group. It needs a
-refuge to exist and be reachable: a single lane with no bay and robots on
-both sides has none, and there the rule reports a deadlock like the paper's.
+Why it resolves the three families: the top-ranked robot that has not arrived
+never gives way. Whenever it stalls, every robot obstructing it moves to a
+place off its remaining path and stays there until it has gone by, so its way
+is clear and it progresses until it arrives; it then parks at its goal, and
+the same argument applies to the rest (a fixed order makes this an
+induction). It needs a refuge to exist and be reachable: a single lane with no
+bay and robots on both sides has none, and there the rule reports a deadlock
+like the paper's. It also assumes that robots which do not obstruct (crossing,
+same direction) do move on, and that a leader's path does not run through a
+parked robot (the global planner's replans handle that).
 """
 from __future__ import annotations
 
 import logging
 import math
 from dataclasses import dataclass
-from typing import Dict, FrozenSet, Optional, Tuple
+from typing import Dict, FrozenSet, List, Optional, Sequence, Tuple
 
 import numpy as np
 from scipy.sparse.csgraph import dijkstra
@@ -42,27 +55,24 @@ from ..errors import PlannerError
 from .deadlock import _coarsen_any, _grid_graph
 
 LOG = logging.getLogger(__name__)
-GUARD_M = 3.5  # two braking distances at 2 m/s (2 x 1.33 m) plus the discs' overlap distance [m]
-BLOCK_M = 2.0  # a neighbour this close to a stalled robot blocks it [m]
-PASS_M = 3.0  # the blocker has gone by once it got this much nearer its goal [m]
-AHEAD_M = 12.0  # length of the blocker's path ahead a refuge must stay clear of [m]
-CLEAR_EXTRA_M = 0.3  # margin beyond two radii between a refuge and that path [m]
-SEARCH_M = 15.0  # refuges farther than this are not considered [m]
+BLOCK_M = 2.0  # a robot this close to a stalled leader is a candidate obstructor even off its path [m]
+AHEAD_M = 12.0  # how far along its own path an obstructor is checked for heading back to the leader [m]
+CLEAR_EXTRA_M = 0.3  # margin beyond two radii between a refuge and a path, or another refuge [m]
+SEARCH_M = 15.0  # refuges farther than this (through free space) are not considered [m]
 MAX_TRIES = 5  # refuge candidates handed to the global planner before giving up
 
 
 @dataclass
 class GiveWay:
-    """A robot sent to a refuge: for whom, where, since when, and the blocker's distance then."""
+    """A robot sent to a refuge: for whom (the leader), where, and since when [s]."""
 
     blocker: str
     refuge: Tuple[float, float]
     since: float
-    blocker_distance_m: float
 
 
 class Yielding:
-    """The rule above, applied by the fleet every solve period (see module doc).
+    """The rule above (see module doc).
 
     Args:
         fleet: the ``fleet.Fleet`` (robots, global planner, progress field, stall monitor).
@@ -81,6 +91,8 @@ class Yielding:
         xs, ys = self.grid.cell_to_world(rows * self.k + (self.k - 1) / 2.0, cols * self.k + (self.k - 1) / 2.0)
         self.centres = np.column_stack([xs, ys])
         self.cells = np.column_stack([rows, cols])
+        self.clear_m = 2 * fleet.scenario.robot_radius + CLEAR_EXTRA_M
+        self._order: Optional[Dict[str, tuple]] = None
         self.events: list = []
 
     # ---- what the fleet asks ------------------------------------------------------
@@ -93,27 +105,86 @@ class Yielding:
         return self.locks[frozenset((other, me))] == other
 
     def guards(self, distance_m: float) -> bool:
-        """True if a lower-priority neighbour this close is avoided anyway (part 1)."""
-        return distance_m < GUARD_M
+        """False: the local planner's own guard (``barrier.guard_radius_m``) replaced this part.
+
+        Kept only because ``fleet.Fleet._view`` still asks; see the README
+        section on deadlocks for the measurement that retired it.
+        """
+        return False
+
+    def rank(self, rid: str) -> tuple:
+        """Sort key of the fixed resolution order: the smallest key goes first (module doc, 1)."""
+        if self._order is None:
+            by_id = self.fleet.config.priority == "id"
+            self._order = {r.id: ((float(r.index),) if by_id else (-(r.path_length_m or 0.0),)) + (r.id,)
+                           for r in self.fleet.robots}
+        return self._order[rid]
 
     # ---- every solve period ---------------------------------------------------------
     def step(self, now: float) -> None:
-        """Release robots whose blocker went by, send newly blocked ones to refuges."""
+        """Release robots whose leader went by, then clear the way of every stalled leader."""
         for rid in sorted(self.giving_way):
             self._maybe_release(now, rid)
-        stall = self.fleet.stall
+        fleet = self.fleet
+        stalled = [r for r in fleet.robots if r.active and r.id not in self.giving_way
+                   and fleet.stall.idle_s(now, r.id) >= fleet.config.yield_after_s]
+        for leader in sorted(stalled, key=lambda r: self.rank(r.id)):
+            if leader.id in self.giving_way:
+                continue  # sent away by a higher leader in this period
+            for robot in self.obstructors(leader):
+                self._send(now, robot, leader)
+
+    def obstructors(self, leader) -> List:
+        """The lower-ranked robots in ``leader``'s way (module doc, 2), farthest from it first."""
+        ahead = self._remaining(leader)
+        tree = cKDTree(ahead)
+        out = []
         for robot in self.fleet.robots:
-            if robot.active and robot.id not in self.giving_way \
-                    and stall.idle_s(now, robot.id) >= self.fleet.config.yield_after_s:
-                self._maybe_give_way(now, robot)
+            if robot is leader or not robot.active or self.rank(robot.id) < self.rank(leader.id):
+                continue
+            way = self.giving_way.get(robot.id)
+            if way is not None and self.rank(way.blocker) <= self.rank(leader.id):
+                continue  # already giving way to this leader or a higher one
+            gap, foot = tree.query(robot.xy)
+            near = math.hypot(*(robot.xy - leader.xy)) < BLOCK_M
+            if (gap <= self.clear_m or near) and self._heads_back(robot, ahead[:foot + 1]):
+                out.append(robot)
+        return sorted(out, key=lambda r: (-math.hypot(*(r.xy - leader.xy)), r.id))
+
+    def _heads_back(self, robot, before: np.ndarray) -> bool:
+        """True if ``robot``'s path ahead comes near ``before`` (the leader's way up to it).
+
+        Its own first stretch (within two radii plus the margin of where it stands)
+        does not count: there every path is near the leader's path it stands on.
+        """
+        ref = robot.reference
+        s_now = ref.project(robot.xy)[0][0]
+        pts = ref.xy[(ref.s >= s_now) & (ref.s <= s_now + AHEAD_M)]
+        pts = pts[np.hypot(*(pts - robot.xy).T) > self.clear_m]
+        if not len(pts):
+            return False
+        return bool(np.min(cKDTree(before).query(pts)[0]) <= self.clear_m)
+
+    def _send(self, now: float, robot, leader) -> None:
+        refuge = self._refuge(robot, leader)
+        if refuge is None:
+            LOG.info("t = %.2f s: %s obstructs %s but has no refuge", now, robot.id, leader.id)
+            return
+        path, xy = refuge
+        old = self.giving_way.get(robot.id)
+        if old is not None:
+            self.locks.pop(frozenset((robot.id, old.blocker)), None)
+        robot.follow(path)
+        self.giving_way[robot.id] = GiveWay(leader.id, xy, now)
+        self.locks[frozenset((robot.id, leader.id))] = leader.id
+        robot.planner.trigger.reset(now)
+        self.events.append((round(now, 3), robot.id, "gives way", leader.id))
+        LOG.info("t = %.2f s: %s gives way to %s, waiting at (%.2f, %.2f)", now, robot.id, leader.id, *xy)
 
     def _maybe_release(self, now: float, rid: str) -> None:
         fleet, way = self.fleet, self.giving_way[rid]
-        robot, blocker = fleet.by_id[rid], fleet.by_id[way.blocker]
-        gone = blocker.arrived_at is not None or not blocker.active
-        passed = fleet.progress.distance(blocker.id, *blocker.xy) <= way.blocker_distance_m - PASS_M
-        far = math.hypot(*(blocker.xy - robot.xy)) > fleet.table.radius
-        if not (gone or passed or far):
+        robot, leader = fleet.by_id[rid], fleet.by_id[way.blocker]
+        if leader.active and not self.passed(leader, way.refuge):
             return
         goal = robot.spec.goal
         try:
@@ -122,71 +193,63 @@ class Yielding:
             LOG.warning("%s: cannot return to its goal yet (%s)", rid, err)
             return
         del self.giving_way[rid]
-        self.locks.pop(frozenset((rid, blocker.id)), None)
+        self.locks.pop(frozenset((rid, leader.id)), None)
         robot.planner.trigger.reset(now)
-        self.events.append((round(now, 3), rid, "resumes", blocker.id))
+        self.events.append((round(now, 3), rid, "resumes", leader.id))
 
-    def _maybe_give_way(self, now: float, robot) -> None:
-        fleet = self.fleet
-        blockers = [o for o in fleet.robots if o is not robot and o.active
-                    and math.hypot(*(o.xy - robot.xy)) < BLOCK_M]
-        if not blockers:
-            return
-        first = min([robot] + blockers, key=lambda r: self._rank(r, robot))
-        if first is robot:
-            return  # the others give way to this one
-        refuge = self._refuge(robot, first)
-        if refuge is None:
-            return
-        path, xy = refuge
-        robot.follow(path)
-        self.giving_way[robot.id] = GiveWay(first.id, xy, now, fleet.progress.distance(first.id, *first.xy))
-        self.locks[frozenset((robot.id, first.id))] = first.id
-        robot.planner.trigger.reset(now)
-        self.events.append((round(now, 3), robot.id, "gives way", first.id))
-        LOG.info("t = %.2f s: %s gives way to %s, waiting at (%.2f, %.2f)", now, robot.id, first.id, *xy)
-
-    def _rank(self, other, robot):
-        """Sort key: the robot that goes first has the smallest key (locks, then weight, then id)."""
-        if other is not robot and self.locked(other.id, robot.id):
-            return (0 if self.outranks(other.id, robot.id) else 2, 0.0, other.id)
-        if self.fleet.config.priority == "id":
-            return (1, float(other.index), other.id)
-        return (1, -other.weight(), other.id)
+    def passed(self, leader, refuge: Sequence[float]) -> bool:
+        """True if ``leader`` is nearer its goal (through free space) than ``refuge`` is, by the clearance."""
+        progress = self.fleet.progress
+        return progress.distance(leader.id, *leader.xy) <= progress.distance(leader.id, *refuge) - self.clear_m
 
     # ---- refuges --------------------------------------------------------------------
-    def _refuge(self, robot, blocker) -> Optional[tuple]:
-        """(global path, refuge xy) of the nearest refuge ``robot`` can reach, or None."""
-        d0 = 2 * self.fleet.scenario.robot_radius
+    def _refuge(self, robot, leader) -> Optional[tuple]:
+        """(global path, refuge xy) of the nearest refuge ``robot`` can reach, or None (module doc, 2)."""
+        fleet = self.fleet
+        parked = [r.xy for r in fleet.robots if r.arrived_at is not None and r is not robot]
+        walls = [leader.xy] + parked  # cannot be driven through
         free = self.free.copy()
-        near_blocker = np.hypot(*(self.centres - blocker.xy).T) < d0
-        free[self.cells[near_blocker, 0], self.cells[near_blocker, 1]] = False
+        blocked = self._within(walls, 2 * fleet.scenario.robot_radius)
+        free[self.cells[blocked, 0], self.cells[blocked, 1]] = False
         graph, index = _grid_graph(free, self.cell_m)
         start = self._node(index, robot.xy)
         if start is None:
             return None
         dist = dijkstra(graph, indices=start, directed=False, limit=SEARCH_M)
-        ahead = self._path_ahead(blocker)
-        clear = cKDTree(ahead).query(self.centres)[0] >= d0 + CLEAR_EXTRA_M
-        ok = clear & self.strict[self.cells[:, 0], self.cells[:, 1]] & ~near_blocker
         node = index[self.cells[:, 0], self.cells[:, 1]]
-        reach = np.where((node >= 0) & ok, dist[np.maximum(node, 0)], np.inf)
-        for i in np.argsort(reach)[:MAX_TRIES]:
-            if not math.isfinite(reach[i]):
-                break
-            xy = (float(self.centres[i, 0]), float(self.centres[i, 1]))
-            try:
-                return self.fleet.global_planner.plan(robot.id, robot.xy, xy), xy
-            except PlannerError:
-                continue
+        reach = np.where(node >= 0, dist[np.maximum(node, 0)], np.inf)
+        others = [w.refuge for r, w in self.giving_way.items() if r != robot.id]
+        goals = [(r.spec.goal.x, r.spec.goal.y) for r in fleet.robots if r is not robot]
+        ok = self.strict[self.cells[:, 0], self.cells[:, 1]] & ~self._within(
+            [self._remaining(leader)] + walls + others + goals, self.clear_m)
+        higher = [self._remaining(r) for r in fleet.robots if r.active and r is not robot
+                  and r is not leader and self.rank(r.id) < self.rank(robot.id)]
+        best = ok & ~self._within(higher, self.clear_m) if higher else ok
+        closed = np.array(walls)
+        for mask in (best, ok) if higher else (ok,):
+            for i in np.argsort(np.where(mask, reach, np.inf))[:MAX_TRIES]:
+                if not (mask[i] and math.isfinite(reach[i])):
+                    break
+                xy = (float(self.centres[i, 0]), float(self.centres[i, 1]))
+                try:
+                    return fleet.global_planner.replan(robot.id, robot.xy, xy, None, closed_xy=closed), xy
+                except PlannerError:
+                    continue
         return None
 
-    def _path_ahead(self, blocker) -> np.ndarray:
-        ref = blocker.reference
-        s_now = ref.project(blocker.xy)[0][0]
-        keep = (ref.s >= s_now) & (ref.s <= s_now + AHEAD_M)
-        pts = ref.xy[keep]
-        return np.vstack([blocker.xy[None, :], pts]) if len(pts) else blocker.xy[None, :]
+    def _within(self, shapes: Sequence, distance_m: float) -> np.ndarray:
+        """Mask over the free cells: centre closer than ``distance_m`` to any point of ``shapes``."""
+        pts = [np.asarray(s, dtype=float).reshape(-1, 2) for s in shapes]
+        pts = [p for p in pts if len(p)]
+        if not pts:
+            return np.zeros(len(self.centres), dtype=bool)
+        return cKDTree(np.vstack(pts)).query(self.centres, distance_upper_bound=distance_m)[0] < distance_m
+
+    def _remaining(self, robot) -> np.ndarray:
+        """``robot``'s position and the rest of the path it tracks, (n, 2) [m]."""
+        ref = robot.reference
+        pts = ref.xy[ref.s >= ref.project(robot.xy)[0][0]]
+        return np.vstack([robot.xy[None, :], pts])
 
     def _node(self, index: np.ndarray, xy) -> Optional[int]:
         row, col = self.grid.world_to_cell(xy[0], xy[1])

@@ -1,4 +1,8 @@
-"""The yielding rule's decisions on the single lane: who gives way, where it waits, when it resumes."""
+"""The yielding rule's decisions on the single lane: order, who obstructs, refuges, hand-over, release.
+
+Every test places robots by hand and calls the rule directly (no local planner
+runs), so the outcomes do not depend on solve times.
+"""
 from __future__ import annotations
 
 import math
@@ -10,42 +14,153 @@ from ommp_ros1.scenario import load_named
 from ommp_ros1.sim.config import SimConfig
 from ommp_ros1.sim.fleet import Fleet
 
+from .simhelpers import lane_swap
 
-@pytest.fixture
-def lane():
-    """r0 (eastbound, longer path) and r2 (westbound) nose to nose under the passing bay."""
-    fleet = Fleet(load_named("single_lane").first(3), SimConfig(yielding=True))
+EAST, WEST = 0.0, math.pi
+CLEAR = 2 * 0.35 + 0.3  # two radii plus the rule's margin [m]
+
+
+def _place(fleet, rid, x, y, yaw):
+    """Put ``rid`` at (x, y) [m] at rest, tracking a fresh path to its goal."""
+    robot = fleet.by_id[rid]
+    robot.plant.state[:] = [x, y, 0.0, 0.0, yaw]
+    robot.follow(fleet.global_planner.plan(rid, robot.xy, robot.spec.goal))
+    return robot
+
+
+def _stall_all(fleet, now=0.0):
+    """Every robot's last progress at ``now`` [s]."""
+    for robot in fleet.robots:
+        fleet.stall.update(now, robot.id, fleet.progress.distance(robot.id, *robot.xy))
+
+
+def _lane(count=4):
+    fleet = Fleet(load_named("single_lane").first(count), SimConfig(yielding=True, workers=1))
     fleet.plan_all()
-    r0, r2 = fleet.by_id["r0"], fleet.by_id["r2"]
-    r0.plant.state[:] = [11.2, 3.5, 0.0, 0.0, 0.0]
-    r2.plant.state[:] = [12.1, 3.5, 0.0, 0.0, math.pi]
-    r2.follow(fleet.global_planner.plan("r2", r2.xy, r2.spec.goal))
-    r0.follow(fleet.global_planner.plan("r0", r0.xy, r0.spec.goal))
-    fleet.by_id["r1"].plant.state[:2] = [1.8, 5.2]  # far away, still at its start
     return fleet
 
 
-def test_the_lower_robot_waits_in_the_bay_clear_of_the_other_path(lane):
+@pytest.fixture
+def lane():
+    """r2 (westbound) and r0 (eastbound) nose to nose under the passing bay; r1 parked at its goal.
+
+    The fixed order (paths at t = 0) is r1, r3, r2, r0: r2 leads r0.
+    """
+    fleet = _lane(3)
+    _place(fleet, "r0", 11.2, 3.5, EAST)
+    _place(fleet, "r2", 12.1, 3.5, WEST)
+    r1 = fleet.by_id["r1"]
+    r1.plant.state[:2] = [r1.spec.goal.x, r1.spec.goal.y]
+    r1.arrived_at = 0.0
+    return fleet
+
+
+def test_the_order_is_fixed_at_the_start():
+    fleet = _lane()
+    order = sorted(fleet.robots, key=lambda r: fleet.policy.rank(r.id))
+    assert [r.id for r in order] == ["r1", "r3", "r2", "r0"]  # longest planned path first
+    _place(fleet, "r1", 20.0, 3.5, EAST)  # r1 has now the shortest way left ...
+    assert fleet.by_id["r1"].weight() < fleet.by_id["r0"].weight()
+    assert fleet.policy.rank("r1") < fleet.policy.rank("r0")  # ... and still goes first
+
+
+def test_the_lower_robot_waits_in_the_bay_clear_of_the_leaders_path(lane):
     r0, r2 = lane.by_id["r0"], lane.by_id["r2"]
-    assert r0.weight() > r2.weight()  # r0 goes first
-    path, (x, y) = lane.policy._refuge(r2, r0)
+    assert lane.policy.obstructors(r2) == [r0] and lane.policy.obstructors(r0) == []
+    path, (x, y) = lane.policy._refuge(r0, r2)
     assert 10.5 < x < 13.5 and 4.3 <= y <= 5.6 - 0.35  # in the bay, above the lane
-    ahead = r0.reference.xy[r0.reference.s >= r0.reference.project(r0.xy)[0][0]]
-    assert np.min(np.hypot(*(ahead - (x, y)).T)) >= 2 * 0.35 + 0.3
+    ahead = r2.reference.xy[r2.reference.s >= r2.reference.project(r2.xy)[0][0]]
+    assert np.min(np.hypot(*(ahead - (x, y)).T)) >= CLEAR
     assert np.allclose(path.xy[-1], (x, y), atol=1e-6)
+    assert np.min(np.hypot(*(path.xy - r2.xy).T)) >= 2 * 0.35  # its way there does not pass r2
 
 
-def test_give_way_lock_and_resume(lane):
+def test_head_on_robots_obstruct_same_direction_and_higher_ones_do_not():
+    fleet = _lane()
+    r1 = _place(fleet, "r1", 8.0, 3.5, EAST)  # ranks first
+    r0 = _place(fleet, "r0", 10.0, 3.5, EAST)  # ahead of r1 the same way: not in its way
+    r2 = _place(fleet, "r2", 13.0, 3.5, WEST)  # head-on: in the way of r1 and of r0
+    _place(fleet, "r3", 21.5, 0.8, WEST)  # in the eastern room, off r1's path
+    assert fleet.policy.obstructors(r1) == [r2]
+    assert fleet.policy.obstructors(r2) == [r0]  # r0 ranks below r2 ...
+    assert fleet.policy.obstructors(r0) == []  # ... so r2 is never sent away for r0
+    fleet.policy.step(0.0)  # nobody has stalled yet: nothing happens
+    assert fleet.policy.giving_way == {}
+
+
+def test_a_queue_backs_off_rear_first_to_separate_refuges():
+    fleet = _lane()
+    r1 = _place(fleet, "r1", 8.5, 3.5, EAST)
+    r2 = _place(fleet, "r2", 10.6, 3.5, WEST)
+    r3 = _place(fleet, "r3", 12.6, 3.5, WEST)
+    _place(fleet, "r0", 3.5, 5.5, EAST)  # in the western room, off the lane
+    assert fleet.policy.obstructors(r1) == [r3, r2]  # farthest from the leader first
+    _stall_all(fleet)
+    fleet.policy.step(5.0)
+    ways = fleet.policy.giving_way
+    assert sorted(ways) == ["r2", "r3"] and {w.blocker for w in ways.values()} == {"r1"}
+    assert [e[1] for e in fleet.policy.events] == ["r3", "r2"]
+    a, b = np.array(ways["r2"].refuge), np.array(ways["r3"].refuge)
+    assert np.hypot(*(a - b)) >= CLEAR
+    path = r1.reference.xy
+    for xy in (a, b):
+        assert np.min(np.hypot(*(path - xy).T)) >= CLEAR
+    for rid in ("r2", "r3"):
+        assert fleet.policy.locked("r1", rid) and fleet.policy.outranks("r1", rid)
+        assert np.allclose(fleet.by_id[rid].reference.end, ways[rid].refuge)
+
+
+def test_release_only_once_the_leader_has_gone_past_the_refuge(lane):
     r0, r2 = lane.by_id["r0"], lane.by_id["r2"]
-    for rid in ("r0", "r2"):  # both stalled for 5 s
-        robot = lane.by_id[rid]
-        lane.stall.update(0.0, rid, lane.progress.distance(rid, *robot.xy))
+    _stall_all(lane)
     lane.policy.step(5.0)
-    way = lane.policy.giving_way["r2"]
-    assert way.blocker == "r0" and "r0" not in lane.policy.giving_way
-    assert lane.policy.locked("r0", "r2") and lane.policy.outranks("r0", "r2")
-    assert np.allclose(r2.reference.end, way.refuge)
-    r0.plant.state[:2] = [16.0, 3.5]  # r0 went by
+    way = lane.policy.giving_way["r0"]
+    assert way.blocker == "r2" and lane.policy.locked("r0", "r2") and lane.policy.outranks("r2", "r0")
+    r2.plant.state[:2] = [way.refuge[0] + 0.5, 3.5]  # beside the refuge, not yet past it
+    lane.policy.step(7.0)
+    assert "r0" in lane.policy.giving_way
+    r2.plant.state[:2] = [way.refuge[0] - 2.5, 3.5]  # went by
     lane.policy.step(8.0)
-    assert "r2" not in lane.policy.giving_way and not lane.policy.locked("r0", "r2")
-    assert np.hypot(*(r2.reference.end - (r2.spec.goal.x, r2.spec.goal.y))) < 1e-6  # back to its goal
+    assert "r0" not in lane.policy.giving_way and not lane.policy.locked("r0", "r2")
+    assert np.hypot(*(r0.reference.end - (r0.spec.goal.x, r0.spec.goal.y))) < 1e-6  # back to its goal
+    assert lane.policy.events[-1][1:] == ("r0", "resumes", "r2")
+
+
+def test_release_once_the_leader_arrived(lane):
+    r2 = lane.by_id["r2"]
+    _stall_all(lane)
+    lane.policy.step(5.0)
+    assert "r0" in lane.policy.giving_way
+    r2.arrived_at = 6.0  # wherever it stands, it no longer drives
+    lane.policy.step(6.05)
+    assert lane.policy.giving_way == {} and lane.policy.locks == {}
+
+
+def test_a_robot_giving_way_is_handed_to_a_higher_leader_it_obstructs():
+    fleet = _lane()
+    r1 = fleet.by_id["r1"]
+    r1.plant.state[:2] = [r1.spec.goal.x, r1.spec.goal.y]
+    r1.arrived_at = 0.0
+    r0 = _place(fleet, "r0", 9.0, 3.5, EAST)
+    r2 = _place(fleet, "r2", 12.0, 3.5, WEST)
+    r3 = _place(fleet, "r3", 14.5, 3.5, WEST)  # ranks above r2
+    fleet.policy._send(0.0, r0, r2)
+    assert fleet.policy.giving_way["r0"].blocker == "r2"
+    assert fleet.policy.obstructors(r3) == [r0]
+    _stall_all(fleet)
+    fleet.policy.step(5.0)
+    assert fleet.policy.giving_way["r0"].blocker == "r3"
+    assert fleet.policy.locked("r0", "r3") and not fleet.policy.locked("r0", "r2")
+    assert np.min(np.hypot(*(r3.reference.xy - fleet.policy.giving_way["r0"].refuge).T)) >= CLEAR
+
+
+def test_no_refuge_in_a_lane_without_a_bay():
+    fleet = Fleet(lane_swap(), SimConfig(yielding=True, workers=1))
+    fleet.plan_all()
+    a = _place(fleet, "a", 4.5, 0.7, EAST)
+    b = _place(fleet, "b", 5.5, 0.7, WEST)
+    leader, other = sorted((a, b), key=lambda r: fleet.policy.rank(r.id))
+    assert fleet.policy.obstructors(leader) == [other]
+    _stall_all(fleet)
+    fleet.policy.step(5.0)
+    assert fleet.policy.giving_way == {} and fleet.policy.events == []  # a deadlock, reported as such
