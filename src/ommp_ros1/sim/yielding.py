@@ -93,6 +93,7 @@ class Yielding:
         self.cells = np.column_stack([rows, cols])
         self.clear_m = 2 * fleet.scenario.robot_radius + CLEAR_EXTRA_M
         self._order: Optional[Dict[str, tuple]] = None
+        self._no_refuge: Dict[Tuple[str, str], float] = {}  # (robot, leader) -> when none was found [s]
         self.events: list = []
 
     # ---- what the fleet asks ------------------------------------------------------
@@ -166,8 +167,12 @@ class Yielding:
         return bool(np.min(cKDTree(before).query(pts)[0]) <= self.clear_m)
 
     def _send(self, now: float, robot, leader) -> None:
+        failed = self._no_refuge.get((robot.id, leader.id))
+        if failed is not None and now - failed < self.fleet.config.yield_after_s:
+            return  # searched in vain a moment ago: not again every period
         refuge = self._refuge(robot, leader)
         if refuge is None:
+            self._no_refuge[(robot.id, leader.id)] = now
             LOG.info("t = %.2f s: %s obstructs %s but has no refuge", now, robot.id, leader.id)
             return
         path, xy = refuge

@@ -164,3 +164,19 @@ def test_no_refuge_in_a_lane_without_a_bay():
     _stall_all(fleet)
     fleet.policy.step(5.0)
     assert fleet.policy.giving_way == {} and fleet.policy.events == []  # a deadlock, reported as such
+
+
+def test_a_vain_refuge_search_waits_before_it_is_tried_again(monkeypatch):
+    fleet = Fleet(lane_swap(), SimConfig(yielding=True, workers=1, yield_after_s=4.0))
+    fleet.plan_all()
+    _place(fleet, "a", 4.5, 0.7, EAST)
+    _place(fleet, "b", 5.5, 0.7, WEST)
+    calls = []
+    real = fleet.policy._refuge
+    monkeypatch.setattr(fleet.policy, "_refuge", lambda robot, leader: calls.append(robot.id) or real(robot, leader))
+    _stall_all(fleet)
+    for now in (5.0, 5.05, 8.95):
+        fleet.policy.step(now)
+    assert len(calls) == 1
+    fleet.policy.step(9.0)  # yield_after_s later
+    assert len(calls) == 2 and fleet.policy.giving_way == {}
