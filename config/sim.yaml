@@ -16,3 +16,5 @@ progress_cell_m: 0.2         # cell of the geodesic distance field measuring pro
 yielding: false              # the yielding rule (beyond the paper; see sim/yielding.py)
 yield_after_s: 4.0
 limit_tolerance: 1.0e-6
+solve_budget: iterations     # iterations: repeatable (no wall-clock judgement of solves) | wall: as the node
+workers: 0                   # processes solving the local planners: 0 = one per core (>= 4 robots each), 1 = this one

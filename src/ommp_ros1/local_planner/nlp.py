@@ -195,8 +195,9 @@ class LocalNlp:
         self.equality = eq
         nlp = {"x": ca.vertcat(*w), "p": P.vector, "f": cost, "g": ca.vertcat(*g)}
         self._constraints = ca.Function("g", [nlp["x"], nlp["p"]], [nlp["g"]])
-        key = self._cache_key(ca.Function("nlp", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]]).serialize())
-        self.solver = _make_solver(self.solver_name, nlp, eq, cfg, key)
+        self._nlp = nlp
+        self._key = self._cache_key(ca.Function("nlp", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]]).serialize())
+        self.solver = _make_solver(self.solver_name, nlp, eq, cfg, self._key)
         self._bounds(eq)
 
     def _distances(self, P: "_Params", k: int, p_a: ca.SX, p_b: ca.SX) -> ca.SX:
@@ -277,7 +278,7 @@ class LocalNlp:
         if self.solver_name == "ipopt" and self._lam is not None:
             args.update(self._lam)
         start, cpu = time.perf_counter(), time.thread_time()
-        with self._built.lock:  # the solver and its stats() are shared by every LocalNlp of this key
+        with self._built.lock:  # a shared solver's stats() belong to its last call
             try:
                 sol = self.solver(**args)
             except RuntimeError as err:  # CasADi raises on evaluation errors (NaN)
@@ -318,19 +319,35 @@ class _Built:
     """The parts of a :class:`LocalNlp` that depend only on (config, slots, solver, sectors).
 
     Every LocalNlp of the same key in a process shares one (a fleet of simulated
-    robots sets up as fast as one robot): the CasADi solver is a function of its
-    arguments only. A LocalNlp's own state (Ipopt's multipliers) stays in it.
+    robots sets up almost as fast as one robot). A LocalNlp's own state stays in
+    it: Ipopt's multipliers, and for fatrop the solver itself. CasADi's fatrop
+    interface leaves the multipliers of constraint rows with two infinite bounds
+    (our soft slots) at their values from an earlier solve, and they enter the
+    Hessian, so a shared fatrop would make one robot's solve depend on another's.
+    Each LocalNlp therefore gets its own fatrop from the shared problem (with jit,
+    loading the cached library: milliseconds); Ipopt keeps nothing between solves
+    and is shared.
     """
 
-    _NAMES = ("params", "equality", "_constraints", "solver", "lbx", "ubx", "lbg0", "ubg0", "_cbf_rows")
+    _NAMES = ("params", "equality", "_constraints", "lbx", "ubx", "lbg0", "ubg0", "_cbf_rows")
+    _OWN_SOLVER = ("fatrop",)
 
     def __init__(self, nlp: "LocalNlp") -> None:
         self.parts = {name: getattr(nlp, name) for name in self._NAMES}
+        self.problem, self.cache_key, self.first = nlp._nlp, nlp._key, nlp.solver
         self.lock = threading.Lock()
 
     def attach(self, nlp: "LocalNlp") -> None:
         for name, value in self.parts.items():
             setattr(nlp, name, value)
+        own = nlp.solver_name in self._OWN_SOLVER
+        if own and self.first is None:
+            nlp.solver = _make_solver(nlp.solver_name, self.problem, self.parts["equality"], nlp.config,
+                                      self.cache_key)
+        else:
+            nlp.solver = self.first
+        if own:
+            self.first = None  # the built one goes to the first LocalNlp only
 
 
 # Built NLPs by key, alive while some LocalNlp uses them (weak: a test that builds many

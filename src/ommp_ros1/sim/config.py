@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from typing import Optional
 
 PRIORITIES = ("remaining", "id")
+BUDGETS = ("iterations", "wall")
 
 
 @dataclass(frozen=True)
@@ -44,6 +45,13 @@ class SimConfig:
         yield_after_s: a robot that made no progress for this long, blocked by a
             stalled higher-priority neighbour, moves out of its way [s].
         limit_tolerance: relative slack of the wheel-limit checks (rounding).
+        solve_budget: ``iterations`` (repeatable: a solve is limited by its solver's
+            ``max_iter`` only, never judged late by the wall clock) or ``wall`` (the
+            node's 0.2 s wall-clock limit; a loaded machine changes the run).
+        workers: processes that solve the local planners, this one included; 0 = one
+            per core, with at least 4 robots each; 1 = all in this process. The
+            trajectories are the same for any value. Without message delay the
+            solves depend on each other and run in this process.
     """
 
     max_time_s: float = 120.0
@@ -62,6 +70,8 @@ class SimConfig:
     yielding: bool = False
     yield_after_s: float = 4.0
     limit_tolerance: float = 1e-6
+    solve_budget: str = "iterations"
+    workers: int = 0
 
     def validate(self) -> None:
         """Raise ValueError on values the simulator cannot use."""
@@ -79,5 +89,9 @@ class SimConfig:
                      "progress_min_m", "progress_cell_m", "yield_after_s"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+        if self.solve_budget not in BUDGETS:
+            raise ValueError(f"solve_budget must be one of {', '.join(BUDGETS)}, got {self.solve_budget!r}")
+        if self.workers < 0:
+            raise ValueError(f"workers must be >= 0 (0 = one per core), got {self.workers}")
         if self.limit_tolerance < 0:
             raise ValueError(f"limit_tolerance must be >= 0, got {self.limit_tolerance}")

@@ -14,10 +14,16 @@ in command periods (5 ms at 200 Hz); every solve period (50 ms at 20 Hz):
    as over ROS; a raised replan flag becomes a request to the global planner.
 
 Between solves, each robot's ``WheelCommandSource`` gives the 200 Hz wheel
-commands and its ``Plant`` follows them within the wheel limits. The simulator
-itself uses no wall clock, but the local planner does: a solve slower than its
-0.2 s limit (or stopped by Ipopt's wall-time limit) is replaced by the fallback,
-so on a loaded machine two runs of the same seed can differ in those periods.
+commands and its ``Plant`` follows them within the wheel limits.
+
+Repeatable runs: with ``solve_budget: iterations`` (the default) no wall clock
+decides anything. The local planners run with an infinite time limit, so a solve
+is never judged late and Ipopt has no wall-time stop; each solver's budget is
+its ``solver.max_iter`` iterations. The same scenario and seed then give the
+same trajectories on any machine load (the ROS node keeps the wall-clock limit:
+there a late answer is really late). ``solve_budget: wall`` judges solves by
+the wall clock as the node does (and is not repeatable). The solves of one
+period run on ``workers`` processes (``parallel.py``) with the same results.
 
 Arrived robots park and are published as fixed obstacles that everyone goes
 around. ``--priority id`` replaces the paper's weights by a fixed order by
@@ -37,13 +43,14 @@ import numpy as np
 
 from ..errors import OmmpError, PlannerError
 from ..global_planner import DistanceTable, GlobalPlanner, GlobalPlannerConfig, choose_path
-from ..local_planner import (SOLVED, LocalPlanner, LocalPlannerConfig, TrajectoryObstacle,
+from ..local_planner import (SOLVED, LocalPlannerConfig, TrajectoryObstacle,
                              WheelCommandSource, outranks)
 from ..scenario import Scenario
 from .config import SimConfig
 from .deadlock import ProgressField, StallMonitor
 from .metrics import SafetyMonitor, polyline_length
 from .output import TrajectoryWriter
+from .parallel import PlannerPool, Request, auto_workers
 from .plant import Plant
 from .robot import ReplanEvent, SimRobot
 from .yielding import Yielding
@@ -95,6 +102,8 @@ class Fleet:
         self.control_dt = 1.0 / self.local_config.horizon.control_hz
         self.ticks_per_solve = int(round(self.local_config.horizon.control_hz / self.local_config.horizon.solve_hz))
         self.ticks_per_sample = max(1, int(math.floor(self.config.sample_period_s / self.control_dt + 1e-9)))
+        self.pool = PlannerPool(self._planner_config(), scenario.map, [r.id for r in scenario.robots],
+                                self._workers(len(scenario.robots)))
         self.robots = [self._robot(i, spec) for i, spec in enumerate(scenario.robots)]
         self.by_id = {r.id: r for r in self.robots}
         comm = self.config.comm_radius_m or self.local_config.barrier.radius_m
@@ -116,8 +125,19 @@ class Fleet:
         lim = self.local_config.limits
         state = np.array([spec.start.x, spec.start.y, 0.0, 0.0, spec.start.yaw])
         plant = Plant(self.local_config.model, lim, state, tolerance=self.config.limit_tolerance)
-        return SimRobot(spec, index, plant, LocalPlanner(self.local_config, self.scenario.map, spec.id),
-                        WheelCommandSource(self.local_config))
+        return SimRobot(spec, index, plant, self.pool.planners[spec.id], WheelCommandSource(self.local_config))
+
+    def _planner_config(self) -> LocalPlannerConfig:
+        """The local planners' configuration: with the iteration budget, no wall-clock limit (module doc)."""
+        if self.config.solve_budget == "wall":
+            return self.local_config
+        return replace(self.local_config, horizon=replace(self.local_config.horizon, solve_time_limit_s=math.inf))
+
+    def _workers(self, robots: int) -> int:
+        """Processes for the solves; 1 without message delay (each solve then sees this period's plans)."""
+        if self.config.message_delay_periods == 0:
+            return 1
+        return self.config.workers or auto_workers(robots)
 
     # ---- the run ------------------------------------------------------------------
     def plan_all(self) -> List[str]:
@@ -163,6 +183,8 @@ class Fleet:
             LOG.error("%s", reason)
         except KeyboardInterrupt:
             reason = f"interrupted at t = {self.now:.2f} s"
+        finally:
+            self.pool.close()
         if failures:
             reason = "; ".join(["not every robot could be planned: " + " | ".join(failures), reason])
         times, states = writer.arrays() if writer is not None else (np.zeros(0), np.zeros((0, 0, 5)))
@@ -236,24 +258,38 @@ class Fleet:
         inbox = self._history[0] if delay > 0 and len(self._history) == delay else {}
         fresh: Dict[str, TrajectoryObstacle] = {}
         radius, speed = self.scenario.robot_radius, self.local_config.limits.wheel_speed_mps
-        for robot in self._planning_order():
+        order = self._planning_order()
+        if delay > 0:  # every solve sees last period's messages only: solve them all at once
+            driving = [r for r in order if r.active]
+            requests = [Request(r.id, self.now, r.plant.state, r.reference,
+                                [self._view(r, inbox[j]) for j in neighbours[r.id] if j in inbox])
+                        for r in driving]
+            plans = dict(zip((r.id for r in driving), self.pool.step(requests)))
+        for robot in order:
             if not robot.active:
                 if robot.reference is None or robot.arrived_at is not None:
                     fresh[robot.id] = robot.parked_obstacle(self.now, radius)
                 continue
-            source = inbox if delay > 0 else fresh
-            seen = [self._view(robot, source[j]) for j in neighbours[robot.id] if j in source]
-            plan = robot.planner.step(self.now, robot.plant.state, robot.reference, seen)
-            robot.last_plan = plan
-            robot.source.set_plan(plan)
-            robot.solve_s.append(plan.solve_time_s)
-            robot.fallbacks += plan.status != SOLVED
-            fresh[robot.id] = robot.published(plan, radius, speed)
-            if plan.replan:
-                self._request_replan(robot)
-            robot.flags += bool(plan.replan and not robot.flag_up)
-            robot.flag_up = bool(plan.replan)
+            if delay > 0:
+                plan = plans[robot.id]
+            else:  # in planning order, each seeing the plans solved before it in this period
+                seen = [self._view(robot, fresh[j]) for j in neighbours[robot.id] if j in fresh]
+                plan = robot.planner.step(self.now, robot.plant.state, robot.reference, seen)
+            self._take(robot, plan, fresh, radius, speed)
         self._history.append(fresh)
+
+    def _take(self, robot: SimRobot, plan, fresh: Dict[str, TrajectoryObstacle], radius: float,
+              speed: float) -> None:
+        """Drive ``plan`` from now on, publish it, and pass a raised flag to the global planner."""
+        robot.last_plan = plan
+        robot.source.set_plan(plan)
+        robot.solve_s.append(plan.solve_time_s)
+        robot.fallbacks += plan.status != SOLVED
+        fresh[robot.id] = robot.published(plan, radius, speed)
+        if plan.replan:
+            self._request_replan(robot)
+        robot.flags += bool(plan.replan and not robot.flag_up)
+        robot.flag_up = bool(plan.replan)
 
     def _planning_order(self) -> List[SimRobot]:
         """Order of the solves; it only matters without message delay (fresh plans seen)."""

@@ -46,7 +46,7 @@ class SimRobot:
     spec: RobotSpec
     index: int
     plant: Plant
-    planner: LocalPlanner
+    planner: LocalPlanner  # or a parallel.RemotePlanner standing for one in a worker process
     source: WheelCommandSource
     path: Optional[GlobalPath] = None
     reference: Optional[ReferencePath] = None

@@ -49,12 +49,14 @@ def _other_input(config):
     return data
 
 
-def test_same_key_shares_one_built_solver(config):
+def test_same_key_shares_one_built_problem(config):
     a, b = LocalNlp(config, 2, "fatrop", 0), LocalNlp(config, 2, "fatrop", 0)
-    assert a.solver is b.solver
-    assert LocalNlp(config, 5, "fatrop", 0).solver is not a.solver
+    assert a.params is b.params and a.lbx is b.lbx  # built once
+    assert a.solver is not b.solver  # fatrop keeps state between solves: one per object
+    assert LocalNlp(config, 2, "ipopt", 0).solver is LocalNlp(config, 2, "ipopt", 0).solver
+    assert LocalNlp(config, 5, "fatrop", 0).params is not a.params
     other = dataclasses.replace(config, weights=dataclasses.replace(config.weights, path=50.0))
-    assert LocalNlp(other, 2, "fatrop", 0).solver is not a.solver
+    assert LocalNlp(other, 2, "fatrop", 0).params is not a.params
 
 
 def test_unused_solvers_are_freed(config):
@@ -65,16 +67,23 @@ def test_unused_solvers_are_freed(config):
     assert (key_config, 0, "fatrop", 0) not in nlpmod._SHARED
 
 
+def soft_input(config):
+    """The crossing with its neighbour as a soft slot: the CBF rows get two infinite bounds."""
+    data = crossing_input(config)
+    data.hard[0], data.omega[0] = False, 5.0
+    return data
+
+
 @pytest.mark.parametrize("name", ["fatrop", "ipopt"])
 def test_a_solve_does_not_depend_on_earlier_solves_of_others(config, name):
-    a, b = crossing_input(config), _other_input(config)
-    xa, ua = warm(config, a.q0)
-    xb, ub = warm(config, b.q0)
-    alone = LocalNlp(config, 2, name, 0).solve(a, xa, ua)
+    hard, soft, other = crossing_input(config), soft_input(config), _other_input(config)
+    x, u = warm(config, hard.q0)
+    xo, uo = warm(config, other.q0)
+    alone = LocalNlp(config, 2, name, 0).solve(soft, x, u)
     robot_1, robot_2 = LocalNlp(config, 2, name, 0), LocalNlp(config, 2, name, 0)
-    robot_2.solve(b, xb, ub)  # another robot uses the shared solver first
-    robot_2.solve(b, xb, ub)
-    after = robot_1.solve(a, xa, ua)
+    robot_2.solve(hard, x, u)  # other robots solve first, with the slot hard (its rows get multipliers)
+    robot_2.solve(other, xo, uo)
+    after = robot_1.solve(soft, x, u)
     assert alone.success and after.success
     assert after.iterations == alone.iterations
     np.testing.assert_array_equal(after.states, alone.states)
