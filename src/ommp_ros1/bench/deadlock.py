@@ -5,11 +5,13 @@ antipodal points in open space), ``single_lane`` (a 1 m corridor with one
 passing bay, two robots from each end), ``junction`` (a four-way junction of
 1.2 m corridors, one robot per room crossing to the opposite room). Each runs
 ``--seeds`` times with every start moved by up to 5 cm and 0.1 rad (``sim
---seed S``), once with the paper's method and once with the yielding rule of
-``sim/deadlock.py`` (``--rules``). Per family and rule it prints the share of
-robots that arrived, the share of runs where all arrived, the share stopped as
-deadlocked (no progress for ``stall_time_s``), runs with a collision, and the
-median makespan of the complete runs.
+--seed S``), with each of ``--rules``: ``paper`` is OM-MP's priority rule with
+the local planner as shipped (``config/local_planner.yaml``, so with its
+fleet-safety additions: guard, off-plan neighbours first, evading), and
+``yielding`` adds the yielding rule of ``sim/yielding.py``. Per family and rule
+it prints the share of robots that arrived, the share of runs where all
+arrived, the share stopped as deadlocked (no progress for ``stall_time_s``),
+runs with a collision, and the median makespan of the complete runs.
 
 ``--json FILE`` writes ``{"families": {FAMILY: {RULE: {"arrival_rate",
 "complete_rate", "deadlock_rate", "collision_runs", "median_makespan_s",
@@ -18,7 +20,9 @@ median makespan of the complete runs.
 from __future__ import annotations
 
 import argparse
-from typing import Any, Dict, List
+import json
+from pathlib import Path
+from typing import Any, Dict, List, Optional
 
 from .. import scenario as scenarios
 from ..sim.config import SimConfig
@@ -41,30 +45,48 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--rules", nargs="+", choices=tuple(RULES), default=list(RULES),
                         help="paper (OM-MP as published) and/or yielding (our rule)")
     parser.add_argument("--max-time", type=float, default=60.0, help="simulated time limit per run [s]")
-    parser.add_argument("--json", metavar="FILE", help="write the figures as JSON")
+    parser.add_argument("--json", metavar="FILE", help="write the figures as JSON (after every run)")
+    parser.add_argument("--merge", action="store_true",
+                        help="keep the other families and rules already in the --json file (runs split up)")
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run every family, rule and seed; print the rates."""
+    """Run every family, rule and seed; print the rates (and write them after every run)."""
     quiet()
     if args.seeds < 1:
         raise SystemExit("--seeds must be >= 1")
+    doc = _start(args.json if args.merge else None)
     planners = shipped_configs()  # once: every run of this benchmark uses the same parameters
-    doc: Dict[str, Any] = {"families": {}}
     rows = []
     for family in args.families:
-        doc["families"][family] = {}
         for rule in args.rules:
             config = with_config(SimConfig(), max_time_s=args.max_time, **RULES[rule])
-            runs = [_one(family, seed, config, planners) for seed in range(args.seeds)]
-            entry = _rates(runs)
-            doc["families"][family][rule] = entry
+            runs: List[Dict[str, Any]] = []
+            for seed in range(args.seeds):
+                runs.append(_one(family, seed, config, planners))
+                print(f"{family} {rule} seed {seed}: {runs[-1]['arrived']}/{runs[-1]['robots']} arrived, "
+                      f"{runs[-1]['stop_reason']}, wall {runs[-1]['wall_s']:.0f} s", flush=True)
+                doc["families"].setdefault(family, {})[rule] = _rates(runs)
+                write_json(args.json, doc)
+            entry = doc["families"][family][rule]
             rows.append({"family": family, "rule": rule, **{k: v for k, v in entry.items() if k != "seeds"}})
             print(table([rows[-1]], COLUMNS), flush=True)
-            write_json(args.json, doc)
     print()
     print(table(rows, COLUMNS))
     return 0
+
+
+def _start(path: Optional[str]) -> Dict[str, Any]:
+    """The document to fill: empty, or (``--merge``) what ``path`` holds already."""
+    if not path or not Path(path).is_file():
+        return {"families": {}}
+    try:
+        doc = json.loads(Path(path).read_text())
+    except (OSError, ValueError) as err:
+        raise SystemExit(f"--merge: cannot read {path}: {err}") from err
+    if not isinstance(doc, dict) or not isinstance(doc.get("families"), dict):
+        raise SystemExit(f"--merge: {path} is not a bench deadlock result (no \"families\" object)")
+    return doc
 
 
 def _one(family: str, seed: int, config: SimConfig, planners) -> Dict[str, Any]:
