@@ -4,10 +4,11 @@ For each N of ``--robots`` (default 2 4 6 8) it brings up the whole stack as
 ``make demo`` does -- ``roslaunch ommp_ros1 fleet.launch scenario:=S robots:=N``,
 headless, on its own master port and loopback CAN bus port, with a fresh
 ROS_HOME and ROS_HOSTNAME=127.0.0.1 -- waits until every robot's planner is
-running (its first solved local trajectory: a robot whose NLP is not compiled or
-loaded yet is up but stopped), records the fleet's bag for ``--duration``
-seconds from then, stops the fleet and reads the bag (``ommp_ros1.report``, no
-rospy; the window starts at the last robot's first solved plan). Per N it prints:
+running (it publishes local trajectories; a robot whose NLP is still being
+prepared is up but stopped, without them), records the fleet's bag for
+``--duration`` seconds more, stops the fleet and reads the bag
+(``ommp_ros1.report``, no rospy; the window starts at the last robot's first
+solved plan). Per N it prints:
 
 * within: the share of local solve periods whose plan was published within the
   period (1 / solve_hz = 50 ms), over every robot's periods in the window
@@ -163,17 +164,18 @@ class FleetRun:
             time.sleep(0.5)
         raise BenchError(f"N = {self.robots}: not every robot up after {self.start_limit:.0f} s; see {self.log}")
 
-    def wait_solving(self, ids: List[str]) -> None:
-        """Until each robot has published a solved local trajectory (rostopic, one per robot; retried
-        if it fails, e.g. while the messages are being rebuilt)."""
-        waits = " ".join(f"until rostopic echo -n 1 --filter 'm.status == 0' /{rid}/local_trajectory "
-                         f">/dev/null 2>&1; do sleep 1; done &" for rid in ids)
+    def wait_planning(self, ids: List[str]) -> None:
+        """Until each robot has published a local trajectory (rostopic, one per robot; retried if it
+        fails, e.g. while the messages are being rebuilt). Not a solved one: a robot may solve for
+        a few seconds before a slow rostopic listens, then only fall back (seen with N = 6)."""
+        waits = " ".join(f"until rostopic echo -n 1 /{rid}/local_trajectory >/dev/null 2>&1; do sleep 1; done &"
+                         for rid in ids)
         watch = subprocess.Popen(["bash", "-c", f"source scripts/env.sh || exit 1; {waits} wait"], cwd=ROOT,
                                  env=self.env, stdout=subprocess.DEVNULL, start_new_session=True)
         try:
             code = watch.wait(timeout=self.start_limit)
         except subprocess.TimeoutExpired:
-            raise BenchError(f"N = {self.robots}: not every robot solving after {self.start_limit:.0f} s; "
+            raise BenchError(f"N = {self.robots}: not every robot planning after {self.start_limit:.0f} s; "
                              f"see {self.log}") from None
         finally:
             if watch.poll() is None:  # timed out or interrupted: end the watchers this call started
@@ -258,8 +260,8 @@ def _run_one(args: argparse.Namespace, n: int, folder: Path) -> dict:
     run.start()
     try:
         up_s = run.wait_up()
-        run.wait_solving([r.id for r in load_named(args.scenario, n).robots])
-        solving_s = time.monotonic() - run.started
+        run.wait_planning([r.id for r in load_named(args.scenario, n).robots])
+        planning_s = time.monotonic() - run.started
         (busy0, cpu0), fleet0, wall0 = _cpu_times(), _tree_cpu_s(run.proc.pid), time.monotonic()
         time.sleep(args.duration + _MARGIN_S)
         (busy1, cpu1), fleet1, wall1 = _cpu_times(), _tree_cpu_s(run.proc.pid), time.monotonic()
@@ -269,7 +271,7 @@ def _run_one(args: argparse.Namespace, n: int, folder: Path) -> dict:
     if not run.bag.is_file():
         raise BenchError(f"N = {n}: no bag {run.bag} (rosbag did not close it); see {run.log}")
     fig = measure(read_bag(run.bag, "/"), args.duration)
-    fig.update({"robots": n, "up_s": round(up_s, 1), "solving_s": round(solving_s, 1), "robot_failures": died,
+    fig.update({"robots": n, "up_s": round(up_s, 1), "planning_s": round(planning_s, 1), "robot_failures": died,
                 "load": {"fleet_cores": round((fleet1 - fleet0) / (wall1 - wall0), 2),
                          "machine_busy": round((busy1 - busy0) / max(cpu1 - cpu0, 1), 3),
                          "loadavg_1min": round(load1, 2), "cores": os.cpu_count()}})
