@@ -25,6 +25,12 @@ def peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
+def cpu_s() -> float:
+    """CPU time [s] of this process and of its finished children (the simulator's workers)."""
+    return sum(getattr(resource.getrusage(who), f) for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)
+               for f in ("ru_utime", "ru_stime"))
+
+
 def run_case(scenario: Scenario, config: SimConfig, out_dir: Optional[Path] = None,
              planners: Optional[Tuple[Any, Any]] = None) -> Dict[str, Any]:
     """Simulate once (no plots) with the planners' configurations (default: the shipped ones).
@@ -35,6 +41,7 @@ def run_case(scenario: Scenario, config: SimConfig, out_dir: Optional[Path] = No
     """
     from ..sim.run import shipped_configs, simulate
     gcfg, lcfg = planners or shipped_configs()
+    cpu0 = cpu_s()
     if out_dir is not None:
         result = simulate(scenario, config, out_dir, plots=False, global_config=gcfg, local_config=lcfg)
     else:
@@ -44,7 +51,12 @@ def run_case(scenario: Scenario, config: SimConfig, out_dir: Optional[Path] = No
                                    "deadlock", "solve_ms", "fallbacks", "stop_reason")}
     out.update(figures(result))
     out["realtime_factor"] = round(result.end_time_s / result.wall_s, 4) if result.wall_s > 0 else None
-    out["peak_rss_mb"] = round(peak_rss_mb(), 1)
+    # wall / simulated (target <= 1), and the CPU it took, which other load on the machine does not change
+    out["wall_over_simulated"] = ratio(result.wall_s, result.end_time_s)
+    out["cpu_over_simulated"] = ratio(cpu_s() - cpu0, result.end_time_s)
+    out["workers"] = result.workers
+    # this process's peak plus each worker's: the most the run can have held at once
+    out["peak_rss_mb"] = round(peak_rss_mb() + sum(result.worker_peak_rss_mb), 1)
     return out
 
 

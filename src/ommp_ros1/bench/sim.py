@@ -7,8 +7,11 @@ scenario ``random-1``, 1 m cells, first N agents). Each case runs with the
 paper's priority (longer remaining path first) and with a fixed order by id, in
 the same process, and prints per run: robots arrived, makespan and sum of
 arrival times over their rest-to-rest lower bounds, collisions, smallest
-separation, deadlock, wall time, simulated time / wall time, solve time median
-and p95, fallbacks, and the peak memory of the process so far; then the ratio
+separation, deadlock, wall time, wall / simulated time (the target is <= 1) and
+CPU / simulated time (the simulator's and its workers' CPU: what other load on
+the machine does not change), the worker processes (``--workers``), solve time
+median and p95, fallbacks, and the peak memory (this process's peak so far plus
+each worker's: the most the run held at once); then the ratio
 remaining / id of makespan and sum of arrivals. Targets (issue 6): warehouse-32
 all arrive, no collision, makespan <= 1.3 x bound, sum <= 1.3 x bounds, wall <=
 simulated, memory <= 2 GB; movingai-100 all arrive, no collision or deadlock.
@@ -33,8 +36,8 @@ MOVINGAI_DIR = os.environ.get("OMMP_MOVINGAI", "/work/shared/benchmarks/movingai
 CASES = ("warehouse-8", "warehouse-16", "warehouse-32", "random-16", "movingai-25", "movingai-50",
          "movingai-100")
 COLUMNS = ("case", "priority", "arrived", "robots", "makespan_s", "makespan_over_bound", "sum_over_bounds",
-           "collisions", "min_separation_m", "stopped", "wall_s", "simulated_s", "realtime_factor",
-           "solve_median_ms", "solve_p95_ms", "fallbacks", "peak_rss_mb")
+           "collisions", "min_separation_m", "stopped", "wall_s", "simulated_s", "wall_over_simulated",
+           "cpu_over_simulated", "workers", "solve_median_ms", "solve_p95_ms", "fallbacks", "peak_rss_mb")
 
 
 def register(parser: argparse.ArgumentParser) -> None:
@@ -45,6 +48,10 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--movingai", default=MOVINGAI_DIR, help="folder with maps/ and scen/ of MovingAI")
     parser.add_argument("--out", default=None, help="also write each run's trajectories and summary here")
     parser.add_argument("--json", metavar="FILE", help="write the figures as JSON")
+    parser.add_argument("--workers", type=int, default=0,
+                        help="processes solving the local planners (0: one per core, 1: serial)")
+    parser.add_argument("--priorities", nargs="+", choices=("remaining", "id"), default=["remaining", "id"],
+                        help="priority rules to run per case (default both, compared in the same run)")
 
 
 def load_case(case: str, movingai_dir: str) -> scenarios.Scenario:
@@ -63,25 +70,28 @@ def run(args: argparse.Namespace) -> int:
     quiet()
     from ..sim.run import shipped_configs
     planners = shipped_configs()  # once: every case of this run uses the same parameters
-    base = with_config(SimConfig(), max_time_s=args.max_time)
+    base = with_config(SimConfig(), max_time_s=args.max_time, workers=args.workers)
     doc: Dict[str, Any] = {"cases": {}}
     rows = []
     for case in args.cases:
         scenario = load_case(case, args.movingai)
         entry: Dict[str, Any] = {}
-        for priority in ("remaining", "id"):
+        for priority in args.priorities:
             out = Path(args.out) / f"{case}-{priority}" if args.out else None
             figures = run_case(scenario, with_config(base, priority=priority), out, planners)
             entry[priority] = figures
             rows.append(_row(case, priority, figures))
             print(table([rows[-1]], COLUMNS), flush=True)
-        entry["ratio_remaining_over_id"] = {
-            key: ratio(entry["remaining"][key], entry["id"][key]) for key in ("makespan_s", "sum_of_arrival_s")}
+        if "remaining" in entry and "id" in entry:
+            entry["ratio_remaining_over_id"] = {
+                key: ratio(entry["remaining"][key], entry["id"][key]) for key in ("makespan_s", "sum_of_arrival_s")}
         doc["cases"][case] = entry
         write_json(args.json, doc)  # after every case, so a long run keeps what it measured
     print()
     print(table(rows, COLUMNS))
     for case, entry in doc["cases"].items():
+        if "ratio_remaining_over_id" not in entry:
+            continue
         r = entry["ratio_remaining_over_id"]
         print(f"{case}: remaining / id  makespan {r['makespan_s']}  sum of arrivals {r['sum_of_arrival_s']}")
     return 0
@@ -92,6 +102,7 @@ def _row(case: str, priority: str, f: Dict[str, Any]) -> Dict[str, Any]:
             "makespan_s": f["makespan_s"], "makespan_over_bound": f["makespan_over_bound"],
             "sum_over_bounds": f["sum_over_bounds"], "collisions": f["collisions"],
             "min_separation_m": f["min_separation_m"], "stopped": f["stop_reason"].split(" ")[0],
-            "wall_s": f["wall_s"], "simulated_s": f["simulated_s"], "realtime_factor": f["realtime_factor"],
+            "wall_s": f["wall_s"], "simulated_s": f["simulated_s"], "wall_over_simulated": f["wall_over_simulated"],
+            "cpu_over_simulated": f["cpu_over_simulated"], "workers": f["workers"],
             "solve_median_ms": f["solve_ms"]["median"], "solve_p95_ms": f["solve_ms"]["p95"],
             "fallbacks": f["fallbacks"], "peak_rss_mb": f["peak_rss_mb"]}

@@ -78,6 +78,8 @@ class SimResult:
     samples: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 5)))
     separation: np.ndarray = field(default_factory=lambda: np.zeros(0))
     yielding_events: list = field(default_factory=list)
+    workers: int = 1  # processes that solved the local planners
+    worker_peak_rss_mb: List[float] = field(default_factory=list)  # peak memory of each extra process [MB]
 
 
 class Fleet:
@@ -190,7 +192,8 @@ class Fleet:
         times, states = writer.arrays() if writer is not None else (np.zeros(0), np.zeros((0, 0, 5)))
         return SimResult(self.scenario, self.robots, self.now, reason, deadlock, self.events, self.safety,
                          plan_wall, time.perf_counter() - wall0, times, states, np.array(separation),
-                         list(self.policy.events) if self.policy is not None else [])
+                         list(self.policy.events) if self.policy is not None else [], self.pool.workers,
+                         list(self.pool.worker_peak_rss_mb))
 
     def _sample(self, writer: Optional[TrajectoryWriter], separation: List[float]) -> None:
         window = self.safety.take_window()

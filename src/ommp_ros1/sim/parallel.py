@@ -24,6 +24,7 @@ import logging
 import multiprocessing as mp
 import os
 import pickle
+import resource
 from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Sequence
 
@@ -97,6 +98,7 @@ class PlannerPool:
             self.planners[rid] = LocalPlanner(config, gridmap, rid) if local else RemotePlanner(rid)
         self._sent: Dict[str, ReferencePath] = {}  # the reference each worker holds, by robot
         self._conns: List[mp.connection.Connection] = []
+        self.worker_peak_rss_mb: List[float] = []  # filled by close()
         self._procs: List[mp.Process] = []
         if self.workers > 1:
             self._start(config, gridmap)
@@ -130,7 +132,7 @@ class PlannerPool:
         for w in range(1, self.workers):
             self._conns[w - 1].send_bytes(pickle.dumps(batches[w], protocol=pickle.HIGHEST_PROTOCOL))
         local = iter([_solve(self.planners[r.robot], r) for r in requests if self.home[r.robot] == 0])
-        remote = [pickle.loads(c.recv_bytes()) for c in self._conns]
+        remote = [self._receive(w) for w in range(1, self.workers)]
         plans = []
         for req, (w, i) in zip(requests, where):
             outcome = remote[w - 1][i] if w else next(local)
@@ -142,6 +144,14 @@ class PlannerPool:
             plans.append(plan)
         return plans
 
+    def _receive(self, w: int) -> list:
+        try:
+            return pickle.loads(self._conns[w - 1].recv_bytes())
+        except (EOFError, OSError) as err:
+            code = self._procs[w - 1].exitcode
+            raise MpcError(f"simulator worker {w} (robots {', '.join(r for r, h in self.home.items() if h == w)})"
+                           f" died (exit code {code})") from err
+
     def _message(self, req: Request) -> tuple:
         proxy = self.planners[req.robot]
         resets, proxy.trigger.resets = proxy.trigger.resets, []
@@ -150,12 +160,13 @@ class PlannerPool:
         return req.robot, req.now, req.state, ref, req.neighbours, resets
 
     def close(self) -> None:
-        """Stop the worker processes (idempotent)."""
+        """Stop the worker processes (idempotent); their peak memory goes to ``worker_peak_rss_mb``."""
         for conn in self._conns:
             try:
                 conn.send_bytes(pickle.dumps(None))
+                self.worker_peak_rss_mb.append(pickle.loads(conn.recv_bytes()))
                 conn.close()
-            except OSError:
+            except (OSError, EOFError):
                 pass
         for proc in self._procs:
             proc.join(timeout=5.0)
@@ -183,6 +194,7 @@ def _serve(conn, config: LocalPlannerConfig, gridmap: Optional[GridMap], ids: Se
         except (EOFError, OSError):
             return  # the simulator went away
         if batch is None:
+            conn.send_bytes(pickle.dumps(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0))
             return
         out = []
         for rid, now, state, ref, neighbours, resets in batch:

@@ -20,6 +20,7 @@ def run_sim(*argv):
     (["--scenario", "mall"], "unknown scenario 'mall'"),
     (["--scenario", "queuing", "--robots-count", "99"], "asked for 99 robots, the scenario has 4"),
     (["--scenario", "queuing", "--max-time", "-1"], "max_time_s must be > 0"),
+    (["--scenario", "queuing", "--workers", "-1"], "workers must be >= 0"),
 ])
 def test_bad_input_is_an_error_before_anything_runs(tmp_path, capsys, argv, message):
     out = tmp_path / "out"
