@@ -45,6 +45,9 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--rules", nargs="+", choices=tuple(RULES), default=list(RULES),
                         help="paper (OM-MP as published) and/or yielding (our rule)")
     parser.add_argument("--max-time", type=float, default=60.0, help="simulated time limit per run [s]")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="processes per run solving the local planners (default: the simulator's, "
+                             "one per core with >= 4 robots each; the figures do not depend on it)")
     parser.add_argument("--json", metavar="FILE", help="write the figures as JSON (after every run)")
     parser.add_argument("--merge", action="store_true",
                         help="keep the other families and rules already in the --json file (runs split up)")
@@ -60,7 +63,8 @@ def run(args: argparse.Namespace) -> int:
     rows = []
     for family in args.families:
         for rule in args.rules:
-            config = with_config(SimConfig(), max_time_s=args.max_time, **RULES[rule])
+            extra = {} if args.workers is None else {"workers": args.workers}
+            config = with_config(SimConfig(), max_time_s=args.max_time, **RULES[rule], **extra)
             runs: List[Dict[str, Any]] = []
             for seed in range(args.seeds):
                 runs.append(_one(family, seed, config, planners))

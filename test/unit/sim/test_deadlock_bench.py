@@ -85,3 +85,13 @@ def test_merge_into_a_file_that_is_no_result_is_an_error_naming_it(tmp_path, can
 def test_no_seeds_is_an_error(tmp_path, canned):
     with pytest.raises(SystemExit, match="--seeds"):
         deadlock.run(_args(tmp_path, seeds=0))
+
+
+def test_workers_reach_the_simulator_and_bad_counts_are_refused(tmp_path, monkeypatch, canned):
+    seen = []
+    monkeypatch.setattr(deadlock, "_one", lambda family, seed, config, planners:
+                        seen.append(config.workers) or _outcome(seed, 4, makespan=20.0))
+    deadlock.run(_args(tmp_path, seeds=1, families=["junction"], rules=["paper", "yielding"], workers=1))
+    assert seen == [1, 1]
+    with pytest.raises(ValueError, match="workers"):
+        deadlock.run(_args(tmp_path, seeds=1, families=["junction"], rules=["paper"], workers=-1))
