@@ -292,15 +292,20 @@ class LocalNlp:
         # used only if every constraint holds, which is checked here for all solvers.
         status = str(stats.get("return_status", ""))
         converged = bool(stats.get("success", False)) or (self.solver_name == "fatrop" and status == "1")
-        ok = converged and self.violation(w, args["p"], lbg) <= _FEAS_TOL
+        # The solver's own g at its answer (CasADi evaluates it there): no second evaluation.
+        ok = converged and self.violation(w, args["p"], lbg, np.asarray(sol["g"]).ravel()) <= _FEAS_TOL
         if ok and self.solver_name == "ipopt":
             self._lam = {"lam_x0": sol["lam_x"], "lam_g0": sol["lam_g"]}
         states, controls = self._unpack(w)
         return NlpResult(states, controls, ok, status, elapsed, int(stats.get("iter_count", 0)), cpu)
 
-    def violation(self, w: np.ndarray, p: np.ndarray, lbg: np.ndarray) -> float:
-        """Largest violation of any constraint (dynamics gaps in state units, inequalities, bounds)."""
-        g = np.asarray(self._constraints(w, p)).ravel()
+    def violation(self, w: np.ndarray, p: np.ndarray, lbg: np.ndarray, g: Optional[np.ndarray] = None) -> float:
+        """Largest violation of any constraint (dynamics gaps in state units, inequalities, bounds).
+
+        ``g``: the constraint values at ``w`` if known (evaluated here otherwise).
+        """
+        if g is None:
+            g = np.asarray(self._constraints(w, p)).ravel()
         worst = max(float(np.max(lbg - g, initial=0.0)), float(np.max(g - self.ubg0, initial=0.0)))
         return max(worst, float(np.max(self.lbx - w, initial=0.0)), float(np.max(w - self.ubx, initial=0.0)))
 

@@ -62,6 +62,8 @@ class SimRobot:
     solve_s: List[float] = field(default_factory=list)
     fallbacks: int = 0
     weights: List[float] = field(default_factory=list)
+    _weight_at: tuple = field(default=(None, None, None), repr=False)  # (reference, x, y) of the cached weight
+    _weight: float = field(default=0.0, repr=False)
 
     @property
     def id(self) -> str:
@@ -77,8 +79,18 @@ class SimRobot:
         return self.plant.state[:2]
 
     def weight(self) -> float:
-        """Remaining length of the tracked path [m], the priority the local planner uses."""
-        return self.reference.remaining(self.xy) if self.reference is not None else 0.0
+        """Remaining length of the tracked path [m], the priority the local planner uses.
+
+        Kept until the robot moves or its path changes: a period asks for it once per
+        neighbour pair, and each projection scans the whole path.
+        """
+        if self.reference is None:
+            return 0.0
+        ref, x, y = self._weight_at
+        if ref is not self.reference or x != self.plant.state[0] or y != self.plant.state[1]:
+            self._weight = self.reference.remaining(self.xy)
+            self._weight_at = (self.reference, float(self.plant.state[0]), float(self.plant.state[1]))
+        return self._weight
 
     def follow(self, path: GlobalPath) -> None:
         """Track ``path`` from now on."""
