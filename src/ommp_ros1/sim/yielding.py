@@ -26,8 +26,9 @@ paper's Discussion admits). The rule, applied by the fleet every solve period:
    leader it obstructs.
 3. **Lock until passed.** While a robot gives way, the order of the pair is
    fixed (the leader first) in both local planners. It returns to its goal
-   only once the leader has gone past its refuge (the leader is nearer its own
-   goal, through free space, than the refuge is) or has arrived.
+   only once the leader has gone past its refuge and on (the leader is nearer
+   its own goal, through free space, than the refuge is and than it was itself
+   when the robot was sent, by the clearance) or has arrived.
 
 Why it resolves the three families: the top-ranked robot that has not arrived
 never gives way. Whenever it stalls, every robot obstructing it moves to a
@@ -64,11 +65,13 @@ MAX_TRIES = 5  # refuge candidates handed to the global planner before giving up
 
 @dataclass
 class GiveWay:
-    """A robot sent to a refuge: for whom (the leader), where, and since when [s]."""
+    """A robot sent to a refuge: for whom (the leader), where, since when [s], and the
+    leader's distance to its goal then [m]."""
 
     blocker: str
     refuge: Tuple[float, float]
     since: float
+    leader_from_m: float
 
 
 class Yielding:
@@ -180,7 +183,7 @@ class Yielding:
         if old is not None:
             self.locks.pop(frozenset((robot.id, old.blocker)), None)
         robot.follow(path)
-        self.giving_way[robot.id] = GiveWay(leader.id, xy, now)
+        self.giving_way[robot.id] = GiveWay(leader.id, xy, now, self.fleet.progress.distance(leader.id, *leader.xy))
         self.locks[frozenset((robot.id, leader.id))] = leader.id
         robot.planner.trigger.reset(now)
         self.events.append((round(now, 3), robot.id, "gives way", leader.id))
@@ -189,7 +192,7 @@ class Yielding:
     def _maybe_release(self, now: float, rid: str) -> None:
         fleet, way = self.fleet, self.giving_way[rid]
         robot, leader = fleet.by_id[rid], fleet.by_id[way.blocker]
-        if leader.active and not self.passed(leader, way.refuge):
+        if leader.active and not self.passed(leader, way):
             return
         goal = robot.spec.goal
         try:
@@ -202,10 +205,17 @@ class Yielding:
         robot.planner.trigger.reset(now)
         self.events.append((round(now, 3), rid, "resumes", leader.id))
 
-    def passed(self, leader, refuge: Sequence[float]) -> bool:
-        """True if ``leader`` is nearer its goal (through free space) than ``refuge`` is, by the clearance."""
+    def passed(self, leader, way: GiveWay) -> bool:
+        """True if ``leader`` went past the refuge of ``way`` and on by the clearance.
+
+        Measured as distances to the leader's goal through free space: the leader
+        is nearer it than the refuge is, and nearer than it was when the robot was
+        sent (a refuge behind the leader would count as passed at once, and the
+        robot would come straight back into its way).
+        """
         progress = self.fleet.progress
-        return progress.distance(leader.id, *leader.xy) <= progress.distance(leader.id, *refuge) - self.clear_m
+        here = progress.distance(leader.id, *leader.xy)
+        return here <= min(progress.distance(leader.id, *way.refuge), way.leader_from_m) - self.clear_m
 
     # ---- refuges --------------------------------------------------------------------
     def _refuge(self, robot, leader) -> Optional[tuple]:

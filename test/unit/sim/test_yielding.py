@@ -180,3 +180,17 @@ def test_a_vain_refuge_search_waits_before_it_is_tried_again(monkeypatch):
     assert len(calls) == 1
     fleet.policy.step(9.0)  # yield_after_s later
     assert len(calls) == 2 and fleet.policy.giving_way == {}
+
+
+def test_a_refuge_behind_the_leader_is_left_only_once_the_leader_moved_on(lane):
+    from ommp_ros1.sim.yielding import GiveWay
+    r2 = lane.by_id["r2"]
+    policy, progress = lane.policy, lane.progress
+    refuge = (13.0, 4.7)  # in the bay, east of r2, which drives west: r2 is past it already
+    way = GiveWay("r2", refuge, 0.0, progress.distance("r2", *r2.xy))
+    assert progress.distance("r2", *r2.xy) < progress.distance("r2", *refuge) - CLEAR
+    assert not policy.passed(r2, way)
+    r2.plant.state[0] -= 0.5
+    assert not policy.passed(r2, way)
+    r2.plant.state[0] -= 1.0
+    assert policy.passed(r2, way)
