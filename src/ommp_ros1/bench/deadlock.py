@@ -20,6 +20,7 @@ runs with a collision, and the median makespan of the complete runs.
 from __future__ import annotations
 
 import argparse
+import fcntl
 import json
 from pathlib import Path
 from typing import Any, Dict, List, Optional
@@ -50,7 +51,8 @@ def register(parser: argparse.ArgumentParser) -> None:
                              "one per core with >= 4 robots each; the figures do not depend on it)")
     parser.add_argument("--json", metavar="FILE", help="write the figures as JSON (after every run)")
     parser.add_argument("--merge", action="store_true",
-                        help="keep the other families and rules already in the --json file (runs split up)")
+                        help="keep the other families and rules in the --json file, also those that "
+                             "benchmarks running at the same time write (runs split up)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -58,7 +60,9 @@ def run(args: argparse.Namespace) -> int:
     quiet()
     if args.seeds < 1:
         raise SystemExit("--seeds must be >= 1")
-    doc = _start(args.json if args.merge else None)
+    doc: Dict[str, Any] = {"families": {}}
+    if args.merge and args.json and Path(args.json).is_file():
+        _parse(args.json, Path(args.json).read_text())  # a bad file stops the benchmark before any run
     planners = shipped_configs()  # once: every run of this benchmark uses the same parameters
     rows = []
     for family in args.families:
@@ -71,7 +75,10 @@ def run(args: argparse.Namespace) -> int:
                 print(f"{family} {rule} seed {seed}: {runs[-1]['arrived']}/{runs[-1]['robots']} arrived, "
                       f"{runs[-1]['stop_reason']}, wall {runs[-1]['wall_s']:.0f} s", flush=True)
                 doc["families"].setdefault(family, {})[rule] = _rates(runs)
-                write_json(args.json, doc)
+                if args.merge and args.json:
+                    _merge(args.json, family, rule, doc["families"][family][rule])
+                else:
+                    write_json(args.json, doc)
             entry = doc["families"][family][rule]
             rows.append({"family": family, "rule": rule, **{k: v for k, v in entry.items() if k != "seeds"}})
             print(table([rows[-1]], COLUMNS), flush=True)
@@ -80,13 +87,31 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _start(path: Optional[str]) -> Dict[str, Any]:
-    """The document to fill: empty, or (``--merge``) what ``path`` holds already."""
-    if not path or not Path(path).is_file():
-        return {"families": {}}
+def _merge(path: str, family: str, rule: str, entry: Dict[str, Any]) -> None:
+    """Put ``entry`` into ``path`` under ``family`` and ``rule``, keeping every other entry.
+
+    Read, update and write happen under an exclusive lock of the file, so several
+    benchmarks started with ``--merge`` on the same file (families or rules run in
+    parallel) do not drop each other's entries.
+    """
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with open(target, "a+") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        fh.seek(0)
+        text = fh.read()
+        doc = _parse(path, text) if text.strip() else {"families": {}}
+        doc["families"].setdefault(family, {})[rule] = entry
+        fh.seek(0)
+        fh.truncate()
+        fh.write(json.dumps(doc, indent=1) + "\n")
+
+
+def _parse(path: str, text: str) -> Dict[str, Any]:
+    """The result document in ``text`` (the contents of ``path``); SystemExit naming the file if it is none."""
     try:
-        doc = json.loads(Path(path).read_text())
-    except (OSError, ValueError) as err:
+        doc = json.loads(text)
+    except ValueError as err:
         raise SystemExit(f"--merge: cannot read {path}: {err}") from err
     if not isinstance(doc, dict) or not isinstance(doc.get("families"), dict):
         raise SystemExit(f"--merge: {path} is not a bench deadlock result (no \"families\" object)")

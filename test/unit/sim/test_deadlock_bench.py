@@ -95,3 +95,18 @@ def test_workers_reach_the_simulator_and_bad_counts_are_refused(tmp_path, monkey
     assert seen == [1, 1]
     with pytest.raises(ValueError, match="workers"):
         deadlock.run(_args(tmp_path, seeds=1, families=["junction"], rules=["paper"], workers=-1))
+
+
+def test_merging_benchmarks_that_run_at_the_same_time_keep_each_others_entries(tmp_path, monkeypatch, canned):
+    real = deadlock._one
+    started = []
+
+    def one(family, seed, config, planners):
+        if family == "junction" and seed == 1 and not started:  # another benchmark writes meanwhile
+            started.append(True)
+            deadlock.run(_args(tmp_path, seeds=1, families=["single_lane"], rules=["yielding"], merge=True))
+        return real(family, seed, config, planners)
+    monkeypatch.setattr(deadlock, "_one", one)
+    deadlock.run(_args(tmp_path, seeds=2, families=["junction"], rules=["paper"], merge=True))
+    doc = json.loads((tmp_path / "dl.json").read_text())["families"]
+    assert doc["junction"]["paper"]["runs"] == 2 and doc["single_lane"]["yielding"]["runs"] == 1
