@@ -2,9 +2,10 @@
 
 Each scenario runs once per module (fixtures) and several properties are read
 off the same run. Runs take 5-40 s of wall time each, so the file is marked
-``slow``. Solve budgets are wall-clock (the local planner's 0.2 s limit), so
-on a loaded machine more solves fall back; the properties are chosen so that
-they hold with the fallbacks the planner is designed to survive.
+``slow``. The simulator budgets solves by iterations, not by the wall clock
+(``SimConfig.solve_budget``), so each run is the same on a loaded machine; the
+properties are chosen so that they hold with the fallbacks the planner is
+designed to survive.
 """
 from __future__ import annotations
 
