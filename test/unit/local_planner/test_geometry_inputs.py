@@ -46,3 +46,27 @@ def test_half_planes_are_unused_in_open_space(config):
     grid = GridMap(np.zeros((100, 100), dtype=np.int8), 0.1)
     planes = StaticObstacles(grid, config).half_planes(np.array([[5.0, 5.0]]))
     assert np.all(planes[..., :2] == 0.0) and np.all(planes[..., 2] == -1.0)
+
+
+def test_a_robot_inside_a_walls_clearance_recovers(config):
+    """Pushed too near a wall (evading, braking on a curve), the robot drives clear instead of freezing.
+
+    Without the recovery every solve is infeasible there and the robot stands for good
+    (seen over ROS after a head-on pass in the warehouse).
+    """
+    from dataclasses import replace
+
+    from ommp_ros1.local_planner.planner import LocalPlanner
+    from ommp_ros1.local_planner.plan import SOLVED
+    config = replace(config, horizon=replace(config.horizon, solve_time_limit_s=10.0))  # logic, not speed
+    data = np.zeros((40, 80), dtype=np.int8)  # 8 m x 4 m at 0.1 m
+    data[30:, :] = 100  # a wall from y = 3 m
+    grid = GridMap(data, 0.1)
+    planner = LocalPlanner(config, grid, "r0")
+    clear = planner.static.clear_m
+    y0 = 3.0 - clear + 0.08  # 8 cm inside the clearance, facing along the wall
+    path = ReferencePath.from_arrays([[1.0, 2.0], [7.0, 2.0]])
+    plan = planner.step(0.0, np.array([1.0, y0, 0.0, 0.0, -0.3]), path)
+    assert plan.status == SOLVED, plan.reason
+    assert np.all(np.diff(3.0 - plan.states[:, 1]) >= -1e-6)  # never nearer the wall
+    assert 3.0 - plan.states[-1, 1] >= clear - 1e-6  # and clear of it by the horizon's end
