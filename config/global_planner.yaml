@@ -2,7 +2,7 @@
 # gives them. Load with ommp_ros1.config.from_dict(GlobalPlannerConfig, ...).
 robot_radius_m: 0.35      # disc radius of every robot [m]
 safety_margin_m: 0.0      # extra clearance on top of the radius [m]
-comm_radius_m: 1.5        # communication radius R of the neighbour sets [m]
+comm_radius_m: 8.0        # communication radius R of the neighbour sets [m]; the paper's 1.5 m < two braking distances
 workers: 1                # threads planning a fleet at once (the A* releases the GIL)
 ags:
   order: 4                # AGS order N (the paper's figure shows 4)

@@ -159,13 +159,17 @@ class GlobalPlannerConfig:
     Attributes:
         robot_radius_m: radius of the robots' disc [m].
         safety_margin_m: extra clearance added to the radius [m].
-        comm_radius_m: communication radius R of the neighbour sets [m].
+        comm_radius_m: communication radius R of the neighbour sets [m]. The
+            paper's 1.5 m is shorter than two braking distances at 2 m/s
+            (2 x 1.33 m): over ROS two robots met head-on learnt of each other
+            0.4 s before contact and passed 0.46 m apart. 8 m equals the local
+            planner's ``barrier.radius_m`` (what it could use anyway).
         workers: threads planning robots of a fleet at once (the search releases the GIL).
     """
 
     robot_radius_m: float = 0.35
     safety_margin_m: float = 0.0
-    comm_radius_m: float = 1.5
+    comm_radius_m: float = 8.0
     workers: int = 1
     ags: AgsConfig = field(default_factory=AgsConfig)
     fit: FitConfig = field(default_factory=FitConfig)
