@@ -11,7 +11,7 @@ Modules: ``config`` (LocalPlannerConfig), ``model`` (differential drive),
 from __future__ import annotations
 
 from .config import LocalPlannerConfig
-from .controller import WheelCommandSource, braking_plan, fallback_plan
+from .controller import WheelCommandSource, braking_plan, fallback_plan, solve_state
 from .plan import BRAKING, EVADING, FALLBACK, SOLVED, LocalPlan
 from .planner import LocalPlanner
 from .priority import TrajectoryObstacle, outranks, planning_order
@@ -20,6 +20,6 @@ from .trigger import ReplanTrigger, prefer_new_path
 
 __all__ = [
     "BRAKING", "EVADING", "FALLBACK", "SOLVED", "LocalPlan", "LocalPlanner", "LocalPlannerConfig",
-    "ReferencePath", "ReplanTrigger", "TrajectoryObstacle", "WheelCommandSource",
+    "ReferencePath", "ReplanTrigger", "TrajectoryObstacle", "WheelCommandSource", "solve_state",
     "braking_plan", "fallback_plan", "outranks", "planning_order", "prefer_new_path",
 ]

@@ -5,6 +5,8 @@
   it when a solve fails or is late, so the trajectory other robots see is what
   this robot will really do.
 * :func:`braking_plan` is a controlled stop from the current wheel speeds.
+* :func:`solve_state` is the state a plan starts from on a real base:
+  odometry moved on by its age, with the wheel speeds being commanded.
 * :class:`WheelCommandSource` gives (v_right, v_left) at any time t from the
   current plan (wheel speeds are linear between matching points, so this is
   exact), brakes on its own past the plan's end, and clamps every command to
@@ -79,6 +81,28 @@ def fallback_plan(previous: LocalPlan, now: float, state: np.ndarray, config: Lo
     return plan_from_speeds(times, state, speeds, config, FALLBACK, reason)
 
 
+def solve_state(measured: np.ndarray, age_s: float, command: Optional[np.ndarray],
+                config: LocalPlannerConfig, max_gap_mps: float = 0.3, max_age_s: float = 0.2) -> np.ndarray:
+    """The state [x, y, v_r, v_l, theta] a solve should start from, given odometry ``age_s`` [s] old.
+
+    Measured wheel speeds lag the commands (the base's feedback frames, the
+    driver's odometry rate): starting every plan from them undoes part of each
+    period's acceleration, and over ROS a robot braking for its goal lost 90 %
+    of its deceleration and overshot by 1 m. The plan starts from the speeds
+    being commanded while they are within ``max_gap_mps`` of the measured ones
+    (a base that does not follow is planned from what it does), at the pose
+    the robot reaches after ``age_s`` (clamped to ``[0, max_age_s]``) at the
+    measured speeds.
+    """
+    q = np.array(measured, dtype=float)
+    age = min(max(float(age_s), 0.0), max_age_s)
+    if age > 0.0:
+        q = simulate(q, q[2], q[3], age, config.model)
+    if command is not None and float(np.max(np.abs(np.asarray(command) - q[2:4]))) <= max_gap_mps:
+        q[2:4] = command
+    return q
+
+
 class WheelCommandSource:
     """Wheel commands at any time from the current plan (see module doc).
 
@@ -94,6 +118,10 @@ class WheelCommandSource:
     def set_plan(self, plan: LocalPlan) -> None:
         """Follow ``plan`` from now on."""
         self.plan = plan
+
+    def current(self) -> Optional[np.ndarray]:
+        """(v_right, v_left) [m/s] of the command given last, or None before the first."""
+        return None if self._last is None else np.array(self._last[1:])
 
     def stop(self, now: float, reason: str) -> None:
         """Brake to a stop from the last command (stale inputs, shutdown)."""

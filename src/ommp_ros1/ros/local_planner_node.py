@@ -42,7 +42,7 @@ from ommp_ros1.msg import (LocalTrajectory, MovingObstacleArray, NeighbourSet, R
 
 from ..config import from_dict
 from ..errors import OmmpError
-from ..local_planner import LocalPlanner, LocalPlannerConfig, WheelCommandSource
+from ..local_planner import LocalPlanner, LocalPlannerConfig, WheelCommandSource, solve_state
 from . import logbridge
 from .conversions import msg_to_grid
 from .local_planner_conv import (moving_obstacles, names, neighbour_obstacle, odom_to_state, path_ahead,
@@ -99,7 +99,7 @@ class LocalPlannerNode:
         self.parent = rospy.get_namespace().rstrip("/").rsplit("/", 1)[0] + "/"
         self.lock = threading.Lock()
         self.state: Optional[np.ndarray] = None
-        self.odom_time = self.path_time = -1.0
+        self.odom_time = self.path_time = self.odom_stamp = -1.0
         self.path: Optional[WeightedPath] = None
         self.reference = None
         self.trajectories: Dict[str, LocalTrajectory] = {}
@@ -131,6 +131,7 @@ class LocalPlannerNode:
         state = odom_to_state(msg, self.initial, self.config.model.axle_track_m)
         with self.lock:
             self.state, self.odom_time = state, rospy.get_time()
+            self.odom_stamp = msg.header.stamp.to_sec() or self.odom_time
 
     def on_path(self, msg: WeightedPath) -> None:
         try:
@@ -227,6 +228,7 @@ class LocalPlannerNode:
         with self.lock:
             reason = self.stale(now)
             state, reference, planner, path = self.state, self.reference, self.planner, self.path
+            age = now - self.odom_stamp
             reach = 2 * self.config.limits.wheel_speed_mps * self.config.horizon.step_s * \
                 self.config.horizon.matching_points
             gone = {o.id for o in self.unresponsive}
@@ -242,7 +244,8 @@ class LocalPlannerNode:
             return
         try:
             others = [neighbour_obstacle(t, a, st, now, self.odom_timeout) for t, a, st in neighbours if t.points]
-            plan = planner.step(now, state, reference, others, obstacles)
+            start = solve_state(state, age, self.source.current(), self.config)
+            plan = planner.step(now, start, reference, others, obstacles)
         except OmmpError as err:
             self.stop(now, str(err), state)
             rospy.logwarn_throttle(2.0, "local_planner %s: %s", self.robot_id, err)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ommp_ros1.local_planner.controller import (WheelCommandSource, braking_plan, brake_speeds,
+from ommp_ros1.local_planner.controller import (WheelCommandSource, braking_plan, brake_speeds, solve_state,
                                                 fallback_plan, plan_from_speeds)
 from ommp_ros1.local_planner.plan import BRAKING, FALLBACK, SOLVED
 
@@ -67,3 +67,17 @@ def test_stop_brakes_from_the_last_command(config):
     _, v2 = _commands(source, 1.0, 3.0)
     _within_limits(np.vstack([v1, v2]), config)
     assert source.plan.reason == "odometry stale" and np.all(v2[-1] == 0)
+
+
+def test_solve_state_starts_from_the_commanded_speeds_at_the_pose_reached_meanwhile(config):
+    measured = np.array([1.0, 2.0, 2.0, 2.0, 0.0])  # odometry 0.05 s old, lagging a braking command
+    q = solve_state(measured, 0.05, np.array([1.85, 1.85]), config)
+    np.testing.assert_allclose(q, [1.1, 2.0, 1.85, 1.85, 0.0], atol=1e-9)
+
+
+def test_solve_state_trusts_the_measurement_when_the_base_does_not_follow(config):
+    stuck = np.array([1.0, 2.0, 0.0, 0.0, 0.0])  # commanded 1 m/s, the base stands (blocked, e-stop)
+    np.testing.assert_allclose(solve_state(stuck, 0.0, np.array([1.0, 1.0]), config), stuck)
+    np.testing.assert_allclose(solve_state(stuck, 5.0, None, config), stuck)  # a stale age moves nothing at rest
+    moving = np.array([0.0, 0.0, 1.0, 1.0, 0.0])
+    assert solve_state(moving, 5.0, None, config)[0] == pytest.approx(0.2)  # the age is clamped to 0.2 s
