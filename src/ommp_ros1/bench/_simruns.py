@@ -54,6 +54,8 @@ def run_case(scenario: Scenario, config: SimConfig, out_dir: Optional[Path] = No
     # wall / simulated (target <= 1), and the CPU it took, which other load on the machine does not change
     out["wall_over_simulated"] = ratio(result.wall_s, result.end_time_s)
     out["cpu_over_simulated"] = ratio(cpu_s() - cpu0, result.end_time_s)
+    # ... and the wall time it would take with a free core per process (from CPU times, Fleet.run)
+    out["free_cores_wall_over_simulated"] = ratio(result.free_cores_wall_s, result.end_time_s)
     out["workers"] = result.workers
     # this process's peak plus each worker's: the most the run can have held at once
     out["peak_rss_mb"] = round(peak_rss_mb() + sum(result.worker_peak_rss_mb), 1)

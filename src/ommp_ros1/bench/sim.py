@@ -9,7 +9,9 @@ the same process, and prints per run: robots arrived, makespan and sum of
 arrival times over their rest-to-rest lower bounds, collisions, smallest
 separation, deadlock, wall time, wall / simulated time (the target is <= 1) and
 CPU / simulated time (the simulator's and its workers' CPU: what other load on
-the machine does not change), the worker processes (``--workers``), solve time
+the machine does not change) and the wall / simulated time it would take with a
+free core per process (from the CPU times of the critical path, see
+``Fleet.run``), the worker processes (``--workers``), solve time
 median and p95, fallbacks, and the peak memory (this process's peak so far plus
 each worker's: the most the run held at once); then the ratio
 remaining / id of makespan and sum of arrivals. Targets (issue 6): warehouse-32
@@ -37,7 +39,7 @@ CASES = ("warehouse-8", "warehouse-16", "warehouse-32", "random-16", "movingai-2
          "movingai-100")
 COLUMNS = ("case", "priority", "arrived", "robots", "makespan_s", "makespan_over_bound", "sum_over_bounds",
            "collisions", "min_separation_m", "stopped", "wall_s", "simulated_s", "wall_over_simulated",
-           "cpu_over_simulated", "workers", "solve_median_ms", "solve_p95_ms", "fallbacks", "peak_rss_mb")
+           "cpu_over_simulated", "free_cores_wall_over_simulated", "workers", "solve_median_ms", "solve_p95_ms", "fallbacks", "peak_rss_mb")
 
 
 def register(parser: argparse.ArgumentParser) -> None:
@@ -103,6 +105,7 @@ def _row(case: str, priority: str, f: Dict[str, Any]) -> Dict[str, Any]:
             "sum_over_bounds": f["sum_over_bounds"], "collisions": f["collisions"],
             "min_separation_m": f["min_separation_m"], "stopped": f["stop_reason"].split(" ")[0],
             "wall_s": f["wall_s"], "simulated_s": f["simulated_s"], "wall_over_simulated": f["wall_over_simulated"],
-            "cpu_over_simulated": f["cpu_over_simulated"], "workers": f["workers"],
+            "cpu_over_simulated": f["cpu_over_simulated"],
+            "free_cores_wall_over_simulated": f["free_cores_wall_over_simulated"], "workers": f["workers"],
             "solve_median_ms": f["solve_ms"]["median"], "solve_p95_ms": f["solve_ms"]["p95"],
             "fallbacks": f["fallbacks"], "peak_rss_mb": f["peak_rss_mb"]}

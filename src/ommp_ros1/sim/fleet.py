@@ -80,6 +80,7 @@ class SimResult:
     yielding_events: list = field(default_factory=list)
     workers: int = 1  # processes that solved the local planners
     worker_peak_rss_mb: List[float] = field(default_factory=list)  # peak memory of each extra process [MB]
+    free_cores_wall_s: float = 0.0  # the run's wall time on free cores, from CPU times (see Fleet.run)
 
 
 class Fleet:
@@ -164,7 +165,7 @@ class Fleet:
             writer: receives every sample (trajectories.csv); None keeps none.
             on_cycle: called every solve period with (simulated time [s], robots arrived).
         """
-        wall0 = time.perf_counter()
+        wall0, cpu0 = time.perf_counter(), time.process_time()
         failures = self.plan_all()
         plan_wall = time.perf_counter() - wall0
         separation: List[float] = []
@@ -193,7 +194,14 @@ class Fleet:
         return SimResult(self.scenario, self.robots, self.now, reason, deadlock, self.events, self.safety,
                          plan_wall, time.perf_counter() - wall0, times, states, np.array(separation),
                          list(self.policy.events) if self.policy is not None else [], self.pool.workers,
-                         list(self.pool.worker_peak_rss_mb))
+                         list(self.pool.worker_peak_rss_mb), self._free_cores_wall(cpu0))
+
+    def _free_cores_wall(self, cpu0: float) -> float:
+        """Wall time [s] the run would take with a free core per process: this process's CPU,
+        with its own solves replaced by the slowest process's in each period. Other programs
+        on the machine change the measured wall time, not this."""
+        main = time.process_time() - cpu0
+        return main - self.pool.local_solve_cpu_s + self.pool.critical_solve_cpu_s
 
     def _sample(self, writer: Optional[TrajectoryWriter], separation: List[float]) -> None:
         window = self.safety.take_window()

@@ -25,6 +25,7 @@ import multiprocessing as mp
 import os
 import pickle
 import resource
+import time
 from dataclasses import dataclass, field
 from typing import Dict, List, Optional, Sequence
 
@@ -38,11 +39,15 @@ LOG = logging.getLogger(__name__)
 _ROBOTS_PER_WORKER = 4  # fewer robots per extra process do not pay for the messages
 
 
+def usable_cores() -> int:
+    """Cores this process may run on."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
 def auto_workers(robots: int) -> int:
     """Processes for ``robots`` robots when the configuration says 0 (auto): the usable cores,
     but at least ``_ROBOTS_PER_WORKER`` robots per process."""
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    return max(1, min(cores, robots // _ROBOTS_PER_WORKER))
+    return max(1, min(usable_cores(), robots // _ROBOTS_PER_WORKER))
 
 
 @dataclass
@@ -99,8 +104,17 @@ class PlannerPool:
         self._sent: Dict[str, ReferencePath] = {}  # the reference each worker holds, by robot
         self._conns: List[mp.connection.Connection] = []
         self.worker_peak_rss_mb: List[float] = []  # filled by close()
+        # CPU [s] of the solves done in this process, and the sum over periods of what the
+        # period's solves take on the free usable cores: the slowest process's CPU, or all of
+        # them shared out over the cores if that is longer.
+        self.local_solve_cpu_s = 0.0
+        self.critical_solve_cpu_s = 0.0
+        self._cores = usable_cores()
         self._procs: List[mp.Process] = []
         if self.workers > 1:
+            # Build every NLP here once, before forking: the workers inherit them instead
+            # of each building its own (seconds of CPU per slot bucket).
+            next(p for p in self.planners.values() if isinstance(p, LocalPlanner)).prepare()
             self._start(config, gridmap)
 
     def _start(self, config: LocalPlannerConfig, gridmap: Optional[GridMap]) -> None:
@@ -131,8 +145,16 @@ class PlannerPool:
                 batches[w].append(self._message(req))
         for w in range(1, self.workers):
             self._conns[w - 1].send_bytes(pickle.dumps(batches[w], protocol=pickle.HIGHEST_PROTOCOL))
+        cpu0 = time.process_time()
         local = iter([_solve(self.planners[r.robot], r) for r in requests if self.home[r.robot] == 0])
-        remote = [self._receive(w) for w in range(1, self.workers)]
+        mine = time.process_time() - cpu0
+        remote, theirs = [], [0.0]
+        for w in range(1, self.workers):
+            answers, cpu = self._receive(w)
+            remote.append(answers)
+            theirs.append(cpu)
+        self.local_solve_cpu_s += mine
+        self.critical_solve_cpu_s += max(mine, max(theirs), (mine + sum(theirs)) / self._cores)
         plans = []
         for req, (w, i) in zip(requests, where):
             outcome = remote[w - 1][i] if w else next(local)
@@ -196,19 +218,20 @@ def _serve(conn, config: LocalPlannerConfig, gridmap: Optional[GridMap], ids: Se
         if batch is None:
             conn.send_bytes(pickle.dumps(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0))
             return
-        out = []
+        out, cpu0 = [], time.process_time()
         for rid, now, state, ref, neighbours, resets in batch:
             if ref is not None:
                 references[rid] = ref  # the same object until the path changes (the planner checks identity)
             for t in resets:
                 planners[rid].trigger.reset(t)
             out.append(_solve(planners[rid], Request(rid, now, state, references[rid], neighbours)))
-        conn.send_bytes(_dumps(out))
+        conn.send_bytes(_dumps((out, time.process_time() - cpu0)))
 
 
-def _dumps(out: list) -> bytes:
+def _dumps(reply: tuple) -> bytes:
     try:
-        return pickle.dumps(out, protocol=pickle.HIGHEST_PROTOCOL)
+        return pickle.dumps(reply, protocol=pickle.HIGHEST_PROTOCOL)
     except (pickle.PicklingError, TypeError, AttributeError):  # an exception that does not pickle
-        return pickle.dumps([o if not isinstance(o, BaseException) else MpcError(str(o)) for o in out],
+        out, cpu = reply
+        return pickle.dumps(([o if not isinstance(o, BaseException) else MpcError(str(o)) for o in out], cpu),
                             protocol=pickle.HIGHEST_PROTOCOL)
