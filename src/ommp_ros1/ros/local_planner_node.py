@@ -7,6 +7,8 @@ Parameters (private):
     ~frame_id (str, "map"): frame of the published trajectory and state.
     ~odom_timeout (float, 0.5 s) and ~path_timeout (float, 5 s; 0 = never): older
         odometry or global path -> controlled stop, state STOPPED with the reason.
+    ~replan_cooldown (float, 2 s): while the replan flag stays up, a new request at
+        most this often (the first goes out when it rises or the path changed).
 Subscribes: ``odom`` (nav_msgs/Odometry), ``weighted_path`` (WeightedPath),
     ``neighbours`` (NeighbourSet), for each neighbour ``../<id>/local_trajectory``
     (LocalTrajectory), ``../<id>/weighted_path`` and ``../<id>/state`` (RobotState),
@@ -96,6 +98,7 @@ class LocalPlannerNode:
         self.frame_id = str(rospy.get_param("~frame_id", "map"))
         self.odom_timeout = float(rospy.get_param("~odom_timeout", 0.5))
         self.path_timeout = float(rospy.get_param("~path_timeout", 5.0))
+        self.replan_cooldown = float(rospy.get_param("~replan_cooldown", 2.0))
         self.parent = rospy.get_namespace().rstrip("/").rsplit("/", 1)[0] + "/"
         self.lock = threading.Lock()
         self.state: Optional[np.ndarray] = None
@@ -112,7 +115,7 @@ class LocalPlannerNode:
         self.source = WheelCommandSource(config)
         self.stopped_reason = ""
         self.map_pending = ""  # why there is no planner for the received map yet ('' = none pending)
-        self.replan_sent_for = -1
+        self.replan_sent = (-1, -float("inf"))  # (path revision, time [s]) of the last request
         self.clock = PeriodClock(1.0 / config.horizon.solve_hz)
         self.pub_traj = rospy.Publisher("local_trajectory", LocalTrajectory, queue_size=1)
         self.pub_state = rospy.Publisher("state", RobotState, queue_size=1)
@@ -257,9 +260,18 @@ class LocalPlannerNode:
         msg.cycle_time = time.monotonic() - due  # the plan is out now: what its neighbours wait for
         self.pub_traj.publish(msg)
         self.publish_state(state, plan.weight, plan.replan, self.status_of(plan, state, reference), plan.reason)
-        if plan.replan and path is not None and self.replan_sent_for != path.revision:
-            self.replan_sent_for = path.revision
+        if plan.replan and path is not None and self._may_ask(path.revision, now):
+            self.replan_sent = (path.revision, now)
             self.request_replan(state, [o.id for o in others])
+
+    def _may_ask(self, revision: int, now: float) -> bool:
+        """A new path is asked for once per path revision, then again every ~replan_cooldown s.
+
+        Once per revision only, a robot whose first request was rejected (the new
+        path was not faster then) or failed never asked again, however long it queued.
+        """
+        last_revision, last_time = self.replan_sent
+        return revision != last_revision or now - last_time >= self.replan_cooldown
 
     def status_of(self, plan, state, reference) -> int:
         at_goal = float(np.hypot(*(state[:2] - reference.end))) < _GOAL_TOL_M

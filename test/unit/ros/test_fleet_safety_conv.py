@@ -3,26 +3,14 @@ from __future__ import annotations
 
 import importlib
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 rospy = pytest.importorskip("rospy")
 
-import ommp_ros1  # noqa: E402
-
-DEVEL = Path(__file__).resolve().parents[3] / ".catkin_ws/devel/lib/python3/dist-packages/ommp_ros1"
 
 
-@pytest.fixture(scope="module")
-def msgs():
-    """The package's generated messages (from the catkin workspace that `make ws` builds)."""
-    if not (DEVEL / "msg").is_dir():
-        pytest.fail(f"messages not generated: run `make ws` ({DEVEL / 'msg'} missing)")
-    if str(DEVEL) not in ommp_ros1.__path__:
-        ommp_ros1.__path__.append(str(DEVEL))
-    return importlib.import_module("ommp_ros1.msg")
 
 
 @pytest.fixture(scope="module")
@@ -88,3 +76,13 @@ def test_a_trajectory_carries_its_first_state_for_the_guard(msgs, conv):
     ob = conv.trajectory_to_obstacle(traj, None)
     assert ob.state0.tolist() == [0.0, 0.0, 1.0, 0.8, 0.5]
     assert conv.trajectory_to_obstacle(msgs.LocalTrajectory(robot_id="r1"), None).state0 is None
+
+
+def test_a_raised_flag_asks_again_after_the_cooldown(msgs):
+    """Once per path revision only, a robot whose first request was rejected never asked again."""
+    node_module = importlib.import_module("ommp_ros1.ros.local_planner_node")
+    node = object.__new__(node_module.LocalPlannerNode)  # the decision only, no master
+    node.replan_sent, node.replan_cooldown = (3, 10.0), 2.0
+    assert not node._may_ask(3, 11.0)  # same path, within the cooldown
+    assert node._may_ask(3, 12.0)  # same path, the flag still up 2 s later
+    assert node._may_ask(4, 10.5)  # a new path: its first request goes out at once

@@ -2,28 +2,16 @@
 from __future__ import annotations
 
 import importlib
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 rospy = pytest.importorskip("rospy")
 
-import ommp_ros1  # noqa: E402
 from ommp_ros1.local_planner.plan import LocalPlan  # noqa: E402
 
-DEVEL = Path(__file__).resolve().parents[3] / ".catkin_ws/devel/lib/python3/dist-packages/ommp_ros1"
 PERIOD = 0.05
 
-
-@pytest.fixture(scope="module")
-def msgs():
-    """The package's generated messages (from the catkin workspace that `make ws` builds)."""
-    if not (DEVEL / "msg").is_dir():
-        pytest.fail(f"messages not generated: run `make ws` ({DEVEL / 'msg'} missing)")
-    if str(DEVEL) not in ommp_ros1.__path__:
-        ommp_ros1.__path__.append(str(DEVEL))
-    return importlib.import_module("ommp_ros1.msg")
 
 
 @pytest.fixture(scope="module")

@@ -1,15 +1,12 @@
 """Fleet markers built from messages (rospy's message classes, no master)."""
 from __future__ import annotations
 
-import importlib
 import math
-from pathlib import Path
 
 import pytest
 
 rospy = pytest.importorskip("rospy")
 
-import ommp_ros1  # noqa: E402
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 from visualization_msgs.msg import Marker  # noqa: E402
 
@@ -17,21 +14,7 @@ from ommp_ros1.config import from_dict  # noqa: E402
 from ommp_ros1.errors import ConfigError  # noqa: E402
 from ommp_ros1.ros import viz  # noqa: E402
 
-DEVEL = Path(__file__).resolve().parents[3] / ".catkin_ws/devel/lib/python3/dist-packages/ommp_ros1"
 
-
-def _msgs():
-    """The package's generated message module (from the catkin workspace that `make ws` builds)."""
-    if not (DEVEL / "msg").is_dir():
-        pytest.fail(f"messages not generated: run `make ws` ({DEVEL / 'msg'} missing)")
-    if str(DEVEL) not in ommp_ros1.__path__:
-        ommp_ros1.__path__.append(str(DEVEL))
-    return importlib.import_module("ommp_ros1.msg")
-
-
-@pytest.fixture
-def msgs():
-    return _msgs()
 
 
 def _state(msgs, rid, x, y, weight, status=None, replan=False, message=""):
