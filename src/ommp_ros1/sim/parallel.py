@@ -112,9 +112,11 @@ class PlannerPool:
         self._cores = usable_cores()
         self._procs: List[mp.Process] = []
         if self.workers > 1:
-            # Build every NLP here once, before forking: the workers inherit them instead
-            # of each building its own (seconds of CPU per slot bucket).
-            next(p for p in self.planners.values() if isinstance(p, LocalPlanner)).prepare()
+            if config.solver.jit:
+                # Build every NLP here once, before forking: the workers inherit them instead
+                # of each building its own (seconds of CPU per slot bucket). Without jit each
+                # robot's fatrop takes seconds to build anyway, so the processes build lazily.
+                next(p for p in self.planners.values() if isinstance(p, LocalPlanner)).prepare()
             self._start(config, gridmap)
 
     def _start(self, config: LocalPlannerConfig, gridmap: Optional[GridMap]) -> None:
