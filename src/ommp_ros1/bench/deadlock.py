@@ -11,10 +11,11 @@ fleet-safety additions: guard, off-plan neighbours first, evading), and
 ``yielding`` adds the yielding rule of ``sim/yielding.py``. Per family and rule
 it prints the share of robots that arrived, the share of runs where all
 arrived, the share stopped as deadlocked (no progress for ``stall_time_s``),
-runs with a collision, and the median makespan of the complete runs.
+runs with a collision between robots, runs where a robot's disc touched a wall,
+and the median makespan of the complete runs.
 
 ``--json FILE`` writes ``{"families": {FAMILY: {RULE: {"arrival_rate",
-"complete_rate", "deadlock_rate", "collision_runs", "median_makespan_s",
+"complete_rate", "deadlock_rate", "collision_runs", "contact_runs", "median_makespan_s",
 "median_wall_s", "runs", "seeds": [one entry per seed]}}}}``.
 """
 from __future__ import annotations
@@ -34,7 +35,7 @@ HELP = "deadlock families (circle swap, single lane, junction) over seeds: arriv
 
 FAMILIES = ("circle_swap", "single_lane", "junction")
 RULES = {"paper": {"yielding": False}, "yielding": {"yielding": True}}
-COLUMNS = ("family", "rule", "runs", "arrival_rate", "complete_rate", "deadlock_rate", "collision_runs",
+COLUMNS = ("family", "rule", "runs", "arrival_rate", "complete_rate", "deadlock_rate", "collision_runs", "contact_runs",
            "median_makespan_s", "median_wall_s")
 
 
@@ -136,6 +137,7 @@ def _rates(runs: List[Dict[str, Any]]) -> Dict[str, Any]:
             "complete_rate": round(sum(r["arrived"] == r["robots"] for r in runs) / n, 4),
             "deadlock_rate": round(sum(r["deadlock"] is not None for r in runs) / n, 4),
             "collision_runs": sum(r["collisions"] > 0 for r in runs),
+            "contact_runs": sum(r["obstacle_contacts"] > 0 for r in runs),
             "median_makespan_s": median([r["makespan_s"] for r in runs]),
             "median_wall_s": median([r["wall_s"] for r in runs]),
             "seeds": runs}

@@ -22,18 +22,19 @@ def _args(tmp_path, **changes):
     return args
 
 
-def _outcome(seed, arrived, deadlock_at=None, collisions=0, makespan=None):
+def _outcome(seed, arrived, deadlock_at=None, collisions=0, makespan=None, contacts=0):
     return {"seed": seed, "arrived": arrived, "robots": 4, "makespan_s": makespan, "collisions": collisions,
             "deadlock": None if deadlock_at is None else {"t": deadlock_at, "robots": []},
             "stop_reason": "deadlock" if deadlock_at else "all robots arrived", "wall_s": 1.0,
-            "min_separation_m": 0.8, "obstacle_contacts": 0}
+            "min_separation_m": 0.8, "obstacle_contacts": contacts}
 
 
 @pytest.fixture
 def canned(monkeypatch):
-    """Seed 0 complete (makespan 20 s), seed 1 deadlocked with 2 of 4 arrived, seed 2 complete with a collision."""
+    """Seed 0 complete (makespan 20 s), seed 1 deadlocked with 2 of 4 arrived, seed 2 complete (24 s)
+    with a collision and wall contacts."""
     table = {0: _outcome(0, 4, makespan=20.0), 1: _outcome(1, 2, deadlock_at=30.0),
-             2: _outcome(2, 4, collisions=1, makespan=24.0)}
+             2: _outcome(2, 4, collisions=1, makespan=24.0, contacts=3)}
     monkeypatch.setattr(deadlock, "shipped_configs", lambda: (None, None))
     monkeypatch.setattr(deadlock, "_one", lambda family, seed, config, planners: dict(table[seed]))
 
@@ -44,7 +45,7 @@ def test_rates_over_seeds(tmp_path, canned):
     assert entry["runs"] == 3 and entry["arrival_rate"] == pytest.approx(10 / 12, abs=1e-4)
     assert entry["complete_rate"] == pytest.approx(2 / 3, abs=1e-4)
     assert entry["deadlock_rate"] == pytest.approx(1 / 3, abs=1e-4)
-    assert entry["collision_runs"] == 1 and entry["median_makespan_s"] == 22.0
+    assert entry["collision_runs"] == 1 and entry["contact_runs"] == 1 and entry["median_makespan_s"] == 22.0
     assert [s["seed"] for s in entry["seeds"]] == [0, 1, 2]
 
 
