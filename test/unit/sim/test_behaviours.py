@@ -125,16 +125,6 @@ def test_replan_off_arrives_later(replanned, tmp_path_factory):
         assert fixed.deadlock is not None and "low" in [r["id"] for r in fixed.deadlock["robots"]]
 
 
-# Known failures of the stack on `random`, kept visible in every run's summary (XFAIL or
-# XPASS): a robot still touches the map or another robot in some runs, and the longest robot
-# was 27-34 % later than alone when last measured. Not strict, because the outcome depends on
-# solve timing (wall-clock budgets) and passes now and then; remove the marks once it holds.
-FALLBACK_DRIVES_ON = pytest.mark.xfail(strict=False, reason="random: contacts in some runs "
-                                       "(open in issue 6)")
-LONGEST_DELAYED = pytest.mark.xfail(strict=False, reason="random: longest robot 27-34 % later than "
-                                    "alone (open in issue 6)")
-
-
 # ---- warehouse and random -------------------------------------------------------------
 @pytest.fixture(scope="module")
 def warehouse(tmp_path_factory):
@@ -154,11 +144,9 @@ def random_scene(tmp_path_factory):
     return simulate(load_named("random", 8), tmp_path_factory)
 
 
-@FALLBACK_DRIVES_ON
 def test_random_all_arrive_safely(random_scene):
     assert_safe(random_scene)
 
 
-@LONGEST_DELAYED
 def test_random_longest_path_virtually_undisturbed(random_scene, tmp_path_factory):
     assert_longest_undisturbed(random_scene, tmp_path_factory)
