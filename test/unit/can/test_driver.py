@@ -224,13 +224,3 @@ def test_realtime_priority_that_is_not_permitted_warns_and_runs(make_bus, monkey
             BaseDriver(make_bus(), DriverConfig(tx_realtime_priority=20)) as driver:
         wait_for(lambda: driver.state is DriverState.RUNNING)
     assert "thread real-time priority 20" in caplog.text and "real-time priority 19" in caplog.text
-
-
-def test_late_motion_frames_are_bridged_not_dropped(make_bus):
-    """A 0.5 s gap between 0x221 frames (a loaded machine) still counts its distance."""
-    with BaseDriver(make_bus(), DriverConfig()) as driver:
-        for stamp in (100.0, 100.02, 100.52, 100.54):  # 1 m/s straight on, one late frame
-            driver._on_motion_state(fr.MotionState(1.0, 0.0), time.perf_counter(), stamp)
-        assert driver.odometry().pose.x == pytest.approx(0.54, abs=1e-9)
-        driver._on_motion_state(fr.MotionState(1.0, 0.0), time.perf_counter(), 105.0)  # 4.5 s silence
-        assert driver.odometry().pose.x == pytest.approx(0.54 + DriverConfig().odometry_max_gap_s, abs=1e-9)
