@@ -37,6 +37,10 @@
     <node pkg="ommp_ros1" type="base_driver" name="base_driver" output="$(arg output)">
       <rosparam command="load" file="$(arg driver_config)" ns="driver"/>
       <param name="driver/model" value="$(arg model)"/>
+      <!-- On the loopback bus a loaded machine delays feedback frames unevenly, and integrating
+           0x221 speeds over their arrival gaps drifted 0.3-3 m in 20 s; the fake base's cumulative
+           0x311 wheel distances are exact whatever the delay. Real bases keep driver.yaml's source. -->
+      <param if="$(arg sim)" name="driver/odometry_source" value="odometer"/>
       <rosparam param="initial_pose" subst_value="true">[$(arg x), $(arg y), $(arg yaw)]</rosparam>
       <param name="frame_prefix" value="$(arg id)"/>
       <param name="bus_timeout" value="$(arg bus_timeout)"/>

@@ -139,6 +139,7 @@ class BaseDriver:
         self._last_motion: Optional[float] = None
         self._last_motion_stamp: Optional[float] = None
         self._twist = (0.0, 0.0)
+        self._last_wheels_at: Optional[float] = None
         # a larger 0x311 step than the base can drive between two feedback frames is a glitch
         self._odom = Odometry(self._base.track_m,
                               max_step_m=self._base.max_linear_mps * config.feedback_timeout_s)
@@ -407,7 +408,7 @@ class BaseDriver:
             self._on_motion_state(msg, now, stamp)
         elif isinstance(msg, fr.Odometry):
             if self._cfg.odometry_source == "odometer":
-                self._odom.add_wheels(msg.left, msg.right)
+                self._odom.add_wheels(msg.left, msg.right, self._wheel_step_bound(now, stamp))
         elif isinstance(msg, fr.MotorHighSpeed):
             self._motors.setdefault(msg.motor, {}).update(rpm=msg.rpm, current=msg.current)
         elif isinstance(msg, fr.MotorLowSpeed):
@@ -428,6 +429,18 @@ class BaseDriver:
             self._next_enable = time.perf_counter()
         if msg.vehicle_state != fr.VEHICLE_NORMAL and (previous is None or previous.vehicle_state != msg.vehicle_state):
             _LOG.warning("base reports vehicle state %d (1 = e-stop)", msg.vehicle_state)
+
+    def _wheel_step_bound(self, now: float, stamp: float) -> float:
+        """The largest 0x311 step [m] the base can have driven since the previous reading.
+
+        Frames that arrive late (a loaded machine, a busy bus) carry more distance;
+        a fixed bound took them for counter resets and lost it. Beyond this bound
+        the step is a reset (reboot) or a glitch.
+        """
+        when = stamp if stamp > 0 else now
+        last, self._last_wheels_at = self._last_wheels_at, when
+        gap = max(when - last, 0.0) if last is not None else 0.0
+        return self._base.max_linear_mps * (gap + self._cfg.feedback_timeout_s)
 
     def _on_motion_state(self, msg: fr.MotionState, now: float, stamp: float) -> None:
         wall = stamp if stamp > 0 else time.time()

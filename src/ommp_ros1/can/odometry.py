@@ -46,15 +46,20 @@ class Odometry:
         """Advance by a linear speed [m/s] and yaw rate [rad/s] held for ``dt`` [s]."""
         self.add_arc(linear * dt, angular * dt)
 
-    def add_wheels(self, left_m: float, right_m: float) -> None:
-        """Advance to cumulative wheel distances ``left_m``, ``right_m`` [m]."""
+    def add_wheels(self, left_m: float, right_m: float, max_step_m: Optional[float] = None) -> None:
+        """Advance to cumulative wheel distances ``left_m``, ``right_m`` [m].
+
+        ``max_step_m`` replaces the constructor's bound for this step (the driver
+        scales it with the time since the previous reading).
+        """
         if self._wheels is None:
             self._wheels = (left_m, right_m)
             return
         d_left = left_m - self._wheels[0]
         d_right = right_m - self._wheels[1]
         self._wheels = (left_m, right_m)
-        if abs(d_left) > self._max_step or abs(d_right) > self._max_step:
+        bound = self._max_step if max_step_m is None else max_step_m
+        if abs(d_left) > bound or abs(d_right) > bound:
             self.resets += 1
             return
         self.add_arc(0.5 * (d_left + d_right), (d_right - d_left) / self._track)

@@ -224,3 +224,13 @@ def test_realtime_priority_that_is_not_permitted_warns_and_runs(make_bus, monkey
             BaseDriver(make_bus(), DriverConfig(tx_realtime_priority=20)) as driver:
         wait_for(lambda: driver.state is DriverState.RUNNING)
     assert "thread real-time priority 20" in caplog.text and "real-time priority 19" in caplog.text
+
+
+def test_a_late_odometer_frame_counts_its_distance(make_bus):
+    """0x311 half a second late at 2 m/s (a loaded machine): 1 m of counter is motion, not a reset."""
+    with BaseDriver(make_bus(), DriverConfig(odometry_source="odometer")) as driver:
+        for stamp, dist in ((100.0, 5.0), (100.02, 5.04), (100.52, 6.04), (100.54, 6.08)):
+            driver._apply(fr.Odometry(left=dist, right=dist), time.perf_counter(), stamp)
+        assert driver.odometry().pose.x == pytest.approx(1.08, abs=1e-9)
+        driver._apply(fr.Odometry(left=0.0, right=0.0), time.perf_counter(), 100.56)  # counters restarted
+        assert driver.odometry().pose.x == pytest.approx(1.08, abs=1e-9)
