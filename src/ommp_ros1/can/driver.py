@@ -326,8 +326,9 @@ class BaseDriver:
                          getattr(self._bus, "channel_info", "bus"), now - last)
             self._state = DriverState.FAULT
             self._tx_counts["feedback_faults"] += 1
-            # the base may be rebooting: its 0x311 counters restart, so re-baseline them
-            self._odom.reset(self._odom.pose)
+            # No re-baselining of the 0x311 counters here: late feedback on a loaded machine
+            # faults too, and each re-baseline dropped the distance driven meanwhile (0.8 m in
+            # a 4-robot demo). A reboot's restarted counters are recognised by Odometry.
 
     def _enable_due(self, now: float) -> bool:
         if self._state is DriverState.RUNNING or now < self._next_enable:

@@ -19,6 +19,8 @@ from typing import Optional, Tuple
 
 from ..geometry import Pose2D
 
+_RESTART_M = 0.02  # counters this near zero after larger ones were restarted (boot), not driven to [m]
+
 
 class Odometry:
     """Integrates base motion into a :class:`Pose2D`.
@@ -50,16 +52,19 @@ class Odometry:
         """Advance to cumulative wheel distances ``left_m``, ``right_m`` [m].
 
         ``max_step_m`` replaces the constructor's bound for this step (the driver
-        scales it with the time since the previous reading).
+        scales it with the time since the previous reading). A step beyond the
+        bound, or counters that fell back to about zero (a base restarts them at
+        boot), is a reset: the pose is kept and the counters re-baselined.
         """
         if self._wheels is None:
             self._wheels = (left_m, right_m)
             return
-        d_left = left_m - self._wheels[0]
-        d_right = right_m - self._wheels[1]
+        old = self._wheels
+        d_left, d_right = left_m - old[0], right_m - old[1]
         self._wheels = (left_m, right_m)
         bound = self._max_step if max_step_m is None else max_step_m
-        if abs(d_left) > bound or abs(d_right) > bound:
+        restarted = max(abs(left_m), abs(right_m)) < _RESTART_M < max(abs(old[0]), abs(old[1]))
+        if restarted or abs(d_left) > bound or abs(d_right) > bound:
             self.resets += 1
             return
         self.add_arc(0.5 * (d_left + d_right), (d_right - d_left) / self._track)

@@ -234,3 +234,14 @@ def test_a_late_odometer_frame_counts_its_distance(make_bus):
         assert driver.odometry().pose.x == pytest.approx(1.08, abs=1e-9)
         driver._apply(fr.Odometry(left=0.0, right=0.0), time.perf_counter(), 100.56)  # counters restarted
         assert driver.odometry().pose.x == pytest.approx(1.08, abs=1e-9)
+
+
+def test_a_feedback_fault_keeps_the_odometer_distance(make_bus):
+    """Late feedback faults the driver; the distance driven meanwhile still counts when it resumes."""
+    config = DriverConfig(odometry_source="odometer")
+    with BaseDriver(make_bus(), config) as driver:
+        driver._apply(fr.Odometry(left=5.0, right=5.0), time.perf_counter(), 100.0)
+        driver._apply(fr.MotionState(1.0, 0.0), time.perf_counter(), 100.0)
+        wait_for(lambda: driver.status().counts["feedback_faults"] >= 1, what="the feedback fault")
+        driver._apply(fr.Odometry(left=5.5, right=5.5), time.perf_counter(), 100.5)
+        assert driver.odometry().pose.x == pytest.approx(0.5, abs=1e-9)

@@ -48,3 +48,19 @@ def test_reset_sets_the_pose_and_rebaselines():
     odom.reset(Pose2D(1.0, 2.0, 0.3))
     odom.add_wheels(5.0, 5.0)  # new baseline, no motion
     assert odom.pose == Pose2D(1.0, 2.0, 0.3)
+
+
+def test_counters_restarted_near_zero_are_a_reset_even_within_the_bound():
+    odom = Odometry(0.5, max_step_m=0.5)
+    odom.add_wheels(0.0, 0.0)
+    odom.add_wheels(0.18, 0.18)  # 0.18 m driven, then the base reboots
+    odom.add_wheels(0.0, 0.0)
+    odom.add_wheels(0.1, 0.1)
+    assert odom.resets == 1 and odom.pose.x == pytest.approx(0.28)
+
+
+def test_backward_motion_through_zero_is_motion():
+    odom = Odometry(0.5)
+    odom.add_wheels(0.01, 0.01)
+    odom.add_wheels(-0.03, -0.03)
+    assert odom.resets == 0 and odom.pose.x == pytest.approx(-0.04)
