@@ -61,6 +61,7 @@ AHEAD_M = 12.0  # how far along its own path an obstructor is checked for headin
 CLEAR_EXTRA_M = 0.3  # margin beyond two radii between a refuge and a path, or another refuge [m]
 SEARCH_M = 15.0  # refuges farther than this (through free space) are not considered [m]
 MAX_TRIES = 5  # refuge candidates handed to the global planner before giving up
+SKIP_M = 0.6  # candidates this close to one the global planner could not reach are not tried [m]
 
 
 @dataclass
@@ -224,7 +225,10 @@ class Yielding:
         parked = [r.xy for r in fleet.robots if r.arrived_at is not None and r is not robot]
         walls = [leader.xy] + parked  # cannot be driven through
         free = self.free.copy()
-        blocked = self._within(walls, 2 * fleet.scenario.robot_radius)
+        # the discs the global planner closes, grown by half a coarse cell's diagonal (the
+        # coarse grid is optimistic: a cell is free if any of its fine cells is)
+        closed_m = fleet.global_planner.blocker_radius_m + self.cell_m * math.sqrt(0.5)
+        blocked = self._within(walls, closed_m) & ~self._within([robot.xy], 1.5 * self.cell_m)
         free[self.cells[blocked, 0], self.cells[blocked, 1]] = False
         graph, index = _grid_graph(free, self.cell_m)
         start = self._node(index, robot.xy)
@@ -240,16 +244,30 @@ class Yielding:
         higher = [self._remaining(r) for r in fleet.robots if r.active and r is not robot
                   and r is not leader and self.rank(r.id) < self.rank(robot.id)]
         best = ok & ~self._within(higher, self.clear_m) if higher else ok
-        closed = np.array(walls)
         for mask in (best, ok) if higher else (ok,):
-            for i in np.argsort(np.where(mask, reach, np.inf))[:MAX_TRIES]:
-                if not (mask[i] and math.isfinite(reach[i])):
-                    break
-                xy = (float(self.centres[i, 0]), float(self.centres[i, 1]))
-                try:
-                    return fleet.global_planner.replan(robot.id, robot.xy, xy, None, closed_xy=closed), xy
-                except PlannerError:
-                    continue
+            found = self._first_reachable(robot, np.where(mask, reach, np.inf), np.array(walls))
+            if found is not None:
+                return found
+        return None
+
+    def _first_reachable(self, robot, reach: np.ndarray, closed: np.ndarray) -> Optional[tuple]:
+        """(path, xy) of the nearest candidate the global planner reaches, of ``MAX_TRIES``.
+
+        Candidates near one it could not reach are skipped: they fail the same way
+        (two closed discs leave no room for the curve between them).
+        """
+        failed: List[np.ndarray] = []
+        for i in np.argsort(reach):
+            if not math.isfinite(reach[i]) or len(failed) >= MAX_TRIES:
+                return None
+            xy = self.centres[i]
+            if any(math.hypot(*(xy - f)) < SKIP_M for f in failed):
+                continue
+            goal = (float(xy[0]), float(xy[1]))
+            try:
+                return self.fleet.global_planner.replan(robot.id, robot.xy, goal, None, closed_xy=closed), goal
+            except PlannerError:
+                failed.append(xy)
         return None
 
     def _within(self, shapes: Sequence, distance_m: float) -> np.ndarray:

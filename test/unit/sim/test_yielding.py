@@ -194,3 +194,10 @@ def test_a_refuge_behind_the_leader_is_left_only_once_the_leader_moved_on(lane):
     assert not policy.passed(r2, way)
     r2.plant.state[0] -= 1.0
     assert policy.passed(r2, way)
+
+
+def test_refuges_keep_clear_of_parked_robots(lane):
+    r0, r2, r1 = lane.by_id["r0"], lane.by_id["r2"], lane.by_id["r1"]
+    r1.plant.state[:2] = [11.2, 4.8]  # parked in the bay's western half
+    _, xy = lane.policy._refuge(r0, r2)
+    assert np.hypot(*(np.array(xy) - r1.xy)) >= CLEAR
