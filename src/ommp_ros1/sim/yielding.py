@@ -30,6 +30,15 @@ paper's Discussion admits). The rule, applied by the fleet every solve period:
    its own goal, through free space, than the refuge is and than it was itself
    when the robot was sent, by the clearance) or has arrived.
 
+4. **Guard.** Within ``GUARD_M`` a robot also avoids a lower-priority
+   neighbour's whole published trajectory (the fleet hands it over with no
+   weight), not only where it would stop if it braked (the local planner's own
+   guard, ``barrier.guard_radius_m``). Measured on ``single_lane`` seeds 0-4:
+   with it 4 of 5 runs complete, 1 with a wall contact; without it 3 of 5, 3
+   with wall contacts and 1 with a collision: a higher robot that drives up to
+   a lower one's braking disc leaves it only evasive moves, and in a 1 m lane
+   those end in the wall.
+
 Why it resolves the three families: the top-ranked robot that has not arrived
 never gives way. Whenever it stalls, every robot obstructing it moves to a
 place off its remaining path and stays there until it has gone by, so its way
@@ -56,6 +65,7 @@ from ..errors import PlannerError
 from .deadlock import _coarsen_any, _grid_graph
 
 LOG = logging.getLogger(__name__)
+GUARD_M = 3.5  # two braking distances at 2 m/s (2 x 1.33 m) plus the discs' overlap distance [m]
 BLOCK_M = 2.0  # a robot this close to a stalled leader is a candidate obstructor even off its path [m]
 AHEAD_M = 12.0  # how far along its own path an obstructor is checked for heading back to the leader [m]
 CLEAR_EXTRA_M = 0.3  # margin beyond two radii between a refuge and a path, or another refuge [m]
@@ -110,12 +120,8 @@ class Yielding:
         return self.locks[frozenset((other, me))] == other
 
     def guards(self, distance_m: float) -> bool:
-        """False: the local planner's own guard (``barrier.guard_radius_m``) replaced this part.
-
-        Kept only because ``fleet.Fleet._view`` still asks; see the README
-        section on deadlocks for the measurement that retired it.
-        """
-        return False
+        """True if a lower-priority neighbour this close is avoided on its whole trajectory (module doc, 4)."""
+        return distance_m < GUARD_M
 
     def rank(self, rid: str) -> tuple:
         """Sort key of the fixed resolution order: the smallest key goes first (module doc, 1)."""

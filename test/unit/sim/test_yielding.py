@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 
+from ommp_ros1.local_planner import braking_plan
 from ommp_ros1.scenario import load_named
 from ommp_ros1.sim.config import SimConfig
 from ommp_ros1.sim.fleet import Fleet
@@ -201,3 +202,13 @@ def test_refuges_keep_clear_of_parked_robots(lane):
     r1.plant.state[:2] = [11.2, 4.8]  # parked in the bay's western half
     _, xy = lane.policy._refuge(r0, r2)
     assert np.hypot(*(np.array(xy) - r1.xy)) >= CLEAR
+
+
+def test_lower_neighbours_within_the_guard_distance_are_seen_on_their_whole_trajectory(lane):
+    from ommp_ros1.sim.yielding import GUARD_M
+    r0, r2 = lane.by_id["r0"], lane.by_id["r2"]
+    assert lane.policy.guards(GUARD_M - 0.01) and not lane.policy.guards(GUARD_M + 0.01)
+    other = r0.published(braking_plan(0.0, r0.plant.state, lane.local_config), 0.35, 2.0)
+    assert r2.weight() > other.weight  # r0 is r2's lower neighbour (1 m away) ...
+    seen = lane._view(r2, other)
+    assert seen.weight is None and np.allclose(seen.xy, other.xy)  # ... avoided all the same
