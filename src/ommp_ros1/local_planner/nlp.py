@@ -58,6 +58,11 @@ from .model import NU, NX, discrete_dynamics
 LOG = logging.getLogger(__name__)
 NXA = NX  # the decision state per stage (the model state; time is implicit)
 _FAR = 1.0e3  # distance of padding obstacles [m]
+# Lower bound of a soft slot's CBF rows: never active (margins are > -_FAR), but finite. With
+# both bounds infinite, CasADi's fatrop interface skips the rows and leaves their multipliers
+# at the values of an earlier solve, which enter the Hessian: a solve then depended on the
+# robot's earlier ones and sometimes took 10-100x the iterations (measured on warehouse-16).
+_SOFT_LB = -_FAR
 _FEAS_TOL = 1e-5  # accepted constraint violation of a solution (m, m/s, rad)
 _OPT_FLAG = "-O2"  # measured 16 % faster solves than -O1 at K = 10; compiles ~1.6x longer (once, cached)
 
@@ -195,9 +200,8 @@ class LocalNlp:
         self.equality = eq
         nlp = {"x": ca.vertcat(*w), "p": P.vector, "f": cost, "g": ca.vertcat(*g)}
         self._constraints = ca.Function("g", [nlp["x"], nlp["p"]], [nlp["g"]])
-        self._nlp = nlp
-        self._key = self._cache_key(ca.Function("nlp", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]]).serialize())
-        self.solver = _make_solver(self.solver_name, nlp, eq, cfg, self._key)
+        key = self._cache_key(ca.Function("nlp", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]]).serialize())
+        self.solver = _make_solver(self.solver_name, nlp, eq, cfg, key)
         self._bounds(eq)
 
     def _distances(self, P: "_Params", k: int, p_a: ca.SX, p_b: ca.SX) -> ca.SX:
@@ -273,12 +277,12 @@ class LocalNlp:
         x0 = self._pack(warm_states, warm_controls)
         lbg = self.lbg0.copy()
         if self.slots:
-            lbg[self._cbf_rows[:, ~np.asarray(data.hard, dtype=bool)]] = -np.inf
+            lbg[self._cbf_rows[:, ~np.asarray(data.hard, dtype=bool)]] = _SOFT_LB
         args = dict(x0=x0, p=self.params.pack(data), lbx=self.lbx, ubx=self.ubx, lbg=lbg, ubg=self.ubg0)
         if self.solver_name == "ipopt" and self._lam is not None:
             args.update(self._lam)
         start, cpu = time.perf_counter(), time.thread_time()
-        with self._built.lock:  # a shared solver's stats() belong to its last call
+        with self._built.lock:  # the solver and its stats() are shared by every LocalNlp of this key
             try:
                 sol = self.solver(**args)
             except RuntimeError as err:  # CasADi raises on evaluation errors (NaN)
@@ -324,35 +328,20 @@ class _Built:
     """The parts of a :class:`LocalNlp` that depend only on (config, slots, solver, sectors).
 
     Every LocalNlp of the same key in a process shares one (a fleet of simulated
-    robots sets up almost as fast as one robot). A LocalNlp's own state stays in
-    it: Ipopt's multipliers, and for fatrop the solver itself. CasADi's fatrop
-    interface leaves the multipliers of constraint rows with two infinite bounds
-    (our soft slots) at their values from an earlier solve, and they enter the
-    Hessian, so a shared fatrop would make one robot's solve depend on another's.
-    Each LocalNlp therefore gets its own fatrop from the shared problem (with jit,
-    loading the cached library: milliseconds); Ipopt keeps nothing between solves
-    and is shared.
+    robots sets up as fast as one robot). The solvers keep nothing between solves
+    that changes an answer (tested; see ``_SOFT_LB`` for the one thing fatrop
+    kept); a LocalNlp's own state (Ipopt's multipliers) stays in it.
     """
 
-    _NAMES = ("params", "equality", "_constraints", "lbx", "ubx", "lbg0", "ubg0", "_cbf_rows")
-    _OWN_SOLVER = ("fatrop",)
+    _NAMES = ("params", "equality", "_constraints", "solver", "lbx", "ubx", "lbg0", "ubg0", "_cbf_rows")
 
     def __init__(self, nlp: "LocalNlp") -> None:
         self.parts = {name: getattr(nlp, name) for name in self._NAMES}
-        self.problem, self.cache_key, self.first = nlp._nlp, nlp._key, nlp.solver
         self.lock = threading.Lock()
 
     def attach(self, nlp: "LocalNlp") -> None:
         for name, value in self.parts.items():
             setattr(nlp, name, value)
-        own = nlp.solver_name in self._OWN_SOLVER
-        if own and self.first is None:
-            nlp.solver = _make_solver(nlp.solver_name, self.problem, self.parts["equality"], nlp.config,
-                                      self.cache_key)
-        else:
-            nlp.solver = self.first
-        if own:
-            self.first = None  # the built one goes to the first LocalNlp only
 
 
 # Built NLPs by key, alive while some LocalNlp uses them (weak: a test that builds many

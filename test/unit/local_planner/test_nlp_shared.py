@@ -49,10 +49,9 @@ def _other_input(config):
     return data
 
 
-def test_same_key_shares_one_built_problem(config):
+def test_same_key_shares_one_built_solver(config):
     a, b = LocalNlp(config, 2, "fatrop", 0), LocalNlp(config, 2, "fatrop", 0)
-    assert a.params is b.params and a.lbx is b.lbx  # built once
-    assert a.solver is not b.solver  # fatrop keeps state between solves: one per object
+    assert a.params is b.params and a.solver is b.solver  # built once
     assert LocalNlp(config, 2, "ipopt", 0).solver is LocalNlp(config, 2, "ipopt", 0).solver
     assert LocalNlp(config, 5, "fatrop", 0).params is not a.params
     other = dataclasses.replace(config, weights=dataclasses.replace(config.weights, path=50.0))
@@ -81,7 +80,8 @@ def test_a_solve_does_not_depend_on_earlier_solves_of_others(config, name):
     xo, uo = warm(config, other.q0)
     alone = LocalNlp(config, 2, name, 0).solve(soft, x, u)
     robot_1, robot_2 = LocalNlp(config, 2, name, 0), LocalNlp(config, 2, name, 0)
-    robot_2.solve(hard, x, u)  # other robots solve first, with the slot hard (its rows get multipliers)
+    robot_2.solve(hard, x, u)  # other robots solve first, with the slot hard (its rows get multipliers:
+    # with two infinite bounds on the soft rows, fatrop would keep them and answer differently)
     robot_2.solve(other, xo, uo)
     after = robot_1.solve(soft, x, u)
     assert alone.success and after.success
