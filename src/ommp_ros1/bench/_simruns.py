@@ -5,6 +5,7 @@ import json
 import logging
 import resource
 import statistics
+import time
 from dataclasses import replace
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple
@@ -41,11 +42,12 @@ def run_case(scenario: Scenario, config: SimConfig, out_dir: Optional[Path] = No
     """
     from ..sim.run import shipped_configs, simulate
     gcfg, lcfg = planners or shipped_configs()
-    cpu0 = cpu_s()
+    cpu0, wall0 = cpu_s(), time.perf_counter()
     if out_dir is not None:
         result = simulate(scenario, config, out_dir, plots=False, global_config=gcfg, local_config=lcfg)
     else:
         result = Fleet(scenario, config, gcfg, lcfg).run()
+    total_wall = time.perf_counter() - wall0
     summary = build_summary(result)
     out = {k: summary[k] for k in ("makespan_s", "sum_of_arrival_s", "min_separation_m", "collisions",
                                    "deadlock", "solve_ms", "fallbacks", "stop_reason")}
@@ -53,6 +55,7 @@ def run_case(scenario: Scenario, config: SimConfig, out_dir: Optional[Path] = No
     out["realtime_factor"] = round(result.end_time_s / result.wall_s, 4) if result.wall_s > 0 else None
     # wall / simulated (target <= 1), and the CPU it took, which other load on the machine does not change
     out["wall_over_simulated"] = ratio(result.wall_s, result.end_time_s)
+    out["setup_s"] = round(total_wall - result.wall_s, 2)  # building the fleet: planners, solvers, workers
     out["cpu_over_simulated"] = ratio(cpu_s() - cpu0, result.end_time_s)
     # ... and the wall time it would take with a free core per process (from CPU times, Fleet.run)
     out["free_cores_wall_over_simulated"] = ratio(result.free_cores_wall_s, result.end_time_s)

@@ -38,7 +38,7 @@ MOVINGAI_DIR = os.environ.get("OMMP_MOVINGAI", "/work/shared/benchmarks/movingai
 CASES = ("warehouse-8", "warehouse-16", "warehouse-32", "random-16", "movingai-25", "movingai-50",
          "movingai-100")
 COLUMNS = ("case", "priority", "arrived", "robots", "makespan_s", "makespan_over_bound", "sum_over_bounds",
-           "collisions", "min_separation_m", "stopped", "wall_s", "simulated_s", "wall_over_simulated",
+           "collisions", "min_separation_m", "stopped", "setup_s", "wall_s", "simulated_s", "wall_over_simulated",
            "cpu_over_simulated", "free_cores_wall_over_simulated", "workers", "solve_median_ms", "solve_p95_ms", "fallbacks", "peak_rss_mb")
 
 
@@ -104,7 +104,7 @@ def _row(case: str, priority: str, f: Dict[str, Any]) -> Dict[str, Any]:
             "makespan_s": f["makespan_s"], "makespan_over_bound": f["makespan_over_bound"],
             "sum_over_bounds": f["sum_over_bounds"], "collisions": f["collisions"],
             "min_separation_m": f["min_separation_m"], "stopped": f["stop_reason"].split(" ")[0],
-            "wall_s": f["wall_s"], "simulated_s": f["simulated_s"], "wall_over_simulated": f["wall_over_simulated"],
+            "setup_s": f["setup_s"], "wall_s": f["wall_s"], "simulated_s": f["simulated_s"], "wall_over_simulated": f["wall_over_simulated"],
             "cpu_over_simulated": f["cpu_over_simulated"],
             "free_cores_wall_over_simulated": f["free_cores_wall_over_simulated"], "workers": f["workers"],
             "solve_median_ms": f["solve_ms"]["median"], "solve_p95_ms": f["solve_ms"]["p95"],
