@@ -19,7 +19,8 @@ paper's Discussion admits). The rule, applied by the fleet every solve period:
    crossing does not (it moves off by itself). A refuge is the nearest place,
    reachable without passing the leader, that is clear of the leader's whole
    remaining path and of the other refuges by two radii plus a margin
-   (preferably clear of every higher-ranked robot's path too). The obstructor
+   (preferably clear of every other robot's path too, else of the
+   higher-ranked ones' paths). The obstructor
    drives there on a global path that avoids the leader's disc, and waits.
    The robots farthest from the leader choose first, so a queue backs off in
    order. A robot that gives way to one leader is handed to a higher-ranked
@@ -247,10 +248,14 @@ class Yielding:
         goals = [(r.spec.goal.x, r.spec.goal.y) for r in fleet.robots if r is not robot]
         ok = self.strict[self.cells[:, 0], self.cells[:, 1]] & ~self._within(
             [self._remaining(leader)] + walls + others + goals, self.clear_m)
-        higher = [self._remaining(r) for r in fleet.robots if r.active and r is not robot
-                  and r is not leader and self.rank(r.id) < self.rank(robot.id)]
-        best = ok & ~self._within(higher, self.clear_m) if higher else ok
-        for mask in (best, ok) if higher else (ok,):
+        # Preferably off everybody's way (a refuge in a corridor another robot needs is
+        # a new obstruction: junction seed 0 sent three robots into one 1.2 m arm), else
+        # off the higher-ranked robots' ways, else off the leader's alone.
+        drivers = [r for r in fleet.robots if r.active and r is not robot and r is not leader]
+        everyone = ok & ~self._within([self._remaining(r) for r in drivers], self.clear_m)
+        higher = ok & ~self._within([self._remaining(r) for r in drivers
+                                      if self.rank(r.id) < self.rank(robot.id)], self.clear_m)
+        for mask in (everyone, higher, ok):
             found = self._first_reachable(robot, np.where(mask, reach, np.inf), np.array(walls))
             if found is not None:
                 return found

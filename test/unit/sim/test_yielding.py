@@ -212,3 +212,21 @@ def test_lower_neighbours_within_the_guard_distance_are_seen_on_their_whole_traj
     assert r2.weight() > other.weight  # r0 is r2's lower neighbour (1 m away) ...
     seen = lane._view(r2, other)
     assert seen.weight is None and np.allclose(seen.xy, other.xy)  # ... avoided all the same
+
+
+def test_refuges_keep_off_every_robots_way_when_they_can():
+    """Junction seed 0 jammed three robots in the crossing; the leader's obstructors must
+    not be sent into the arms the others still need."""
+    fleet = Fleet(load_named("junction"), SimConfig(yielding=True, workers=1))
+    fleet.plan_all()
+    _place(fleet, "r0", 7.7, 10.9, EAST)
+    _place(fleet, "r1", 11.28, 11.03, WEST)
+    leader = _place(fleet, "r2", 11.21, 10.28, math.pi / 2)
+    _place(fleet, "r3", 10.78, 11.6, -math.pi / 2)
+    movers = fleet.policy.obstructors(leader)
+    assert movers
+    for robot in movers:
+        _, xy = fleet.policy._refuge(robot, leader)
+        for other in fleet.robots:
+            if other is not robot:
+                assert np.min(np.hypot(*(fleet.policy._remaining(other) - xy).T)) >= CLEAR, (robot.id, other.id)
