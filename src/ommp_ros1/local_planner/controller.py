@@ -41,17 +41,30 @@ def brake_speeds(v0: np.ndarray, elapsed_s: np.ndarray, accel_mps2: float) -> np
 
 def plan_from_speeds(times: np.ndarray, state: np.ndarray, speeds: np.ndarray,
                      config: LocalPlannerConfig, status: str, reason: str = "") -> LocalPlan:
-    """A plan whose wheel speeds are ``speeds`` (N+1, 2) at ``times``, starting at ``state``."""
-    states = np.zeros((len(times), 5))
-    states[0] = state
-    states[0, 2:4] = speeds[0]
-    for k in range(len(times) - 1):
-        q, h = states[k], (times[k + 1] - times[k]) / _SUBSTEPS
-        for i in range(_SUBSTEPS):
-            mid = speeds[k] + (speeds[k + 1] - speeds[k]) * (i + 0.5) / _SUBSTEPS
-            q = simulate(q, mid[0], mid[1], h, config.model)
-        q[2:4] = speeds[k + 1]
-        states[k + 1] = q
+    """A plan whose wheel speeds are ``speeds`` (N+1, 2) at ``times``, starting at ``state``.
+
+    Each interval is integrated in ``_SUBSTEPS`` exact arcs at the mid-step wheel
+    speeds (the arithmetic of ``model.simulate``, vectorised: every fallback and
+    braking plan goes through here, and the scalar loop was a fifth of a
+    simulated fleet's planner time).
+    """
+    times, speeds = np.asarray(times, dtype=float), np.asarray(speeds, dtype=float)
+    frac = (np.arange(_SUBSTEPS) + 0.5) / _SUBSTEPS
+    mid = speeds[:-1, None, :] + (speeds[1:] - speeds[:-1])[:, None, :] * frac[None, :, None]
+    h = np.repeat(np.diff(times) / _SUBSTEPS, _SUBSTEPS)
+    v = 0.5 * (mid[..., 0] + mid[..., 1]).ravel()
+    w = ((mid[..., 0] - mid[..., 1]) / config.model.axle_track_m).ravel()
+    th = np.cumsum(np.concatenate([[float(state[4])], w * h]))
+    straight = np.abs(w) < 1e-9
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = v / w
+        dx = np.where(straight, v * h * np.cos(th[:-1]), r * (np.sin(th[1:]) - np.sin(th[:-1])))
+        dy = np.where(straight, v * h * np.sin(th[:-1]), -r * (np.cos(th[1:]) - np.cos(th[:-1])))
+    states = np.empty((len(times), 5))
+    states[:, 0] = np.cumsum(np.concatenate([[float(state[0])], dx]))[::_SUBSTEPS]
+    states[:, 1] = np.cumsum(np.concatenate([[float(state[1])], dy]))[::_SUBSTEPS]
+    states[:, 4] = th[::_SUBSTEPS]
+    states[:, 2:4] = speeds
     controls = np.diff(speeds, axis=0) / np.diff(times)[:, None]
     return LocalPlan(times, states, controls, status, reason=reason)
 

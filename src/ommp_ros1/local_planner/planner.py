@@ -17,6 +17,7 @@ and never for a failed solve.
 """
 from __future__ import annotations
 
+import itertools
 import logging
 import time
 from dataclasses import replace
@@ -259,9 +260,10 @@ class LocalPlanner:
         names = [cfg.solver.name] + ([cfg.solver.fallback] if cfg.solver.fallback else [])
         nlps = [self.solver(count, name) for name in dict.fromkeys(names)]  # built before timing
         start, cpu = time.perf_counter(), 0.0
-        attempts = [(data, warm_x, warm_u, False)]
-        if np.any(data.hard[:count]):
-            attempts += [self._relaxed(data, f) for f in cfg.barrier.relaxed_d0_factors]
+        factors = cfg.barrier.relaxed_d0_factors if np.any(data.hard[:count]) else ()
+        # built only when the one before failed: most solves need none of them
+        attempts = itertools.chain([(data, warm_x, warm_u, False)],
+                                   (self._relaxed(data, f) for f in factors))
         result, used, relaxed = None, names[0], False
         for attempt, wx, wu, relaxed in attempts:
             for nlp in nlps[:1] if relaxed else nlps:  # the slow fallback solver only on the real NLP

@@ -81,3 +81,21 @@ def test_solve_state_trusts_the_measurement_when_the_base_does_not_follow(config
     np.testing.assert_allclose(solve_state(stuck, 5.0, None, config), stuck)  # a stale age moves nothing at rest
     moving = np.array([0.0, 0.0, 1.0, 1.0, 0.0])
     assert solve_state(moving, 5.0, None, config)[0] == pytest.approx(0.2)  # the age is clamped to 0.2 s
+
+
+def test_plan_from_speeds_integrates_like_the_scalar_model(config):
+    """The vectorised roll-out equals substep-by-substep ``model.simulate`` (what it replaced)."""
+    from ommp_ros1.local_planner.controller import _SUBSTEPS
+    from ommp_ros1.local_planner.model import simulate
+    rng = np.random.default_rng(3)
+    times = 0.1 * np.arange(16)
+    for _ in range(50):
+        speeds = rng.uniform(-2, 2, size=(16, 2))
+        state = np.array([*rng.uniform(-5, 5, 2), 0.0, 0.0, rng.uniform(-3, 3)])
+        plan = plan_from_speeds(times, state, speeds, config, FALLBACK)
+        q = state.copy()
+        for k in range(15):
+            for i in range(_SUBSTEPS):
+                mid = speeds[k] + (speeds[k + 1] - speeds[k]) * (i + 0.5) / _SUBSTEPS
+                q = simulate(q, mid[0], mid[1], 0.1 / _SUBSTEPS, config.model)
+            np.testing.assert_allclose(plan.states[k + 1, [0, 1, 4]], q[[0, 1, 4]], atol=1e-9)
