@@ -41,7 +41,7 @@ class SimConfig:
             for this long stops the run as a deadlock or livelock [s].
         progress_min_m: the drop that counts as progress [m].
         progress_cell_m: cell of the geodesic distance field that measures progress [m].
-        yielding: the yielding rule of ``deadlock.py`` (beyond the paper) is on.
+        yielding: the yielding rule of ``yielding.py`` (beyond the paper) is on.
         yield_after_s: a robot that made no progress for this long, blocked by a
             stalled higher-priority neighbour, moves out of its way [s].
         limit_tolerance: relative slack of the wheel-limit checks (rounding).
