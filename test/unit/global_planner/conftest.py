@@ -1,9 +1,13 @@
 """Maps made in code for the global planner tests (0.05 m cells, like the paper's warehouse)."""
 from __future__ import annotations
 
+from contextlib import contextmanager
+
 import numpy as np
 import pytest
 
+from ommp_ros1.global_planner import GlobalPlanner
+from ommp_ros1.global_planner.fleet import FleetService
 from ommp_ros1.gridmap import GridMap
 
 RES = 0.05
@@ -73,3 +77,18 @@ def disc_clear(grid: GridMap, xy: np.ndarray, radius: float) -> float:
     mids = 0.5 * (xy[1:] + xy[:-1])
     pts = np.concatenate([xy, mids])
     return min(grid.clearance_at(float(x), float(y), radius + 0.2) for x, y in pts)
+
+
+@contextmanager
+def planned_fleet(robots):
+    """A running FleetService on the island map with every robot planned; ``.outcomes`` collects its reports."""
+    outcomes = []
+    service = FleetService(GlobalPlanner(island_map()), robots, outcomes.append)
+    service.outcomes = outcomes
+    service.start()
+    try:
+        service.plan_all()
+        assert service.wait_idle()
+        yield service
+    finally:
+        service.stop()

@@ -6,11 +6,9 @@ import logging
 import numpy as np
 import pytest
 
-from ommp_ros1.global_planner import GlobalPlanner
 from ommp_ros1.global_planner.blockers import Blocker, BlockerTracker
-from ommp_ros1.global_planner.fleet import FleetService
 
-from .conftest import RADIUS_FREE, disc_clear, island_map
+from .conftest import RADIUS_FREE, disc_clear, planned_fleet
 
 # a runs by the lower gap beside the island; c (upper side) dies in that gap
 ROBOTS = [("a", (1.0, 2.6, 0.0), (9.0, 2.6, 0.0)), ("c", (1.0, 5.0, 0.0), (9.0, 5.0, 0.0))]
@@ -53,14 +51,8 @@ def test_tracker_a_robot_that_never_moved_is_starting_up_not_blocking():
 
 @pytest.fixture
 def fleet():
-    outcomes = []
-    service = FleetService(GlobalPlanner(island_map()), ROBOTS, outcomes.append)
-    service.outcomes = outcomes
-    service.start()
-    service.plan_all()
-    assert service.wait_idle()
-    yield service
-    service.stop()
+    with planned_fleet(ROBOTS) as service:
+        yield service
 
 
 def _gap(path, xy=GAP):

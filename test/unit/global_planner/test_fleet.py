@@ -10,7 +10,7 @@ from ommp_ros1.errors import GoalOccupied, OutsideMap
 from ommp_ros1.global_planner import GlobalPlanner
 from ommp_ros1.global_planner.fleet import FleetService
 
-from .conftest import island_map
+from .conftest import island_map, planned_fleet
 
 ROBOTS = [("a", (1.0, 2.6, 0.0), (9.0, 2.6, 0.0)), ("bad", (1.0, 1.0, 0.0), (20.0, 1.0, 0.0)),
           ("c", (1.0, 5.0, 0.0), (9.0, 5.0, 0.0))]
@@ -19,14 +19,8 @@ BLOCKER = np.array([[5.0, 1.0], [5.2, 1.0], [4.8, 1.0]])
 
 @pytest.fixture
 def fleet():
-    outcomes = []
-    service = FleetService(GlobalPlanner(island_map()), ROBOTS, outcomes.append)
-    service.outcomes = outcomes
-    service.start()
-    service.plan_all()
-    assert service.wait_idle()
-    yield service
-    service.stop()
+    with planned_fleet(ROBOTS) as service:
+        yield service
 
 
 def test_every_robot_is_planned_and_a_bad_one_only_reports(fleet):
