@@ -262,8 +262,7 @@ class LocalPlanner:
         start, cpu = time.perf_counter(), 0.0
         factors = cfg.barrier.relaxed_d0_factors if np.any(data.hard[:count]) else ()
         # built only when the one before failed: most solves need none of them
-        attempts = itertools.chain([(data, warm_x, warm_u, False)],
-                                   (self._relaxed(data, f) for f in factors))
+        attempts = itertools.chain([(data, warm_x, warm_u, False)], self._relaxed_attempts(data, factors))
         result, used, relaxed = None, names[0], False
         for attempt, wx, wu, relaxed in attempts:
             for nlp in nlps[:1] if relaxed else nlps:  # the slow fallback solver only on the real NLP
@@ -277,23 +276,33 @@ class LocalPlanner:
         result.solve_time_s, result.cpu_time_s = time.perf_counter() - start, cpu
         return result, used, relaxed and result.success
 
-    def _relaxed(self, data: NlpInput, factor: float):
-        """(input, warm x, warm u, True) of the NLP with every hard d0 scaled by ``factor``.
+    def _relaxed_attempts(self, data: NlpInput, factors):
+        """(input, warm x, warm u, True) of each relaxed NLP in turn, all sharing one warm start.
+
+        Warm-started from braking shifted right (``_keep_right``), since the failed
+        solve's iterate is no guide; the braking roll-out is made once, on the first.
+        """
+        warm = None
+        for factor in factors:
+            if warm is None:
+                brake = braking_plan(0.0, data.q0, self.config)  # states and controls do not depend on the clock
+                warm = (self._keep_right(brake.states), brake.controls)
+            yield (self._relaxed(data, factor),) + warm + (True,)
+
+    def _relaxed(self, data: NlpInput, factor: float) -> NlpInput:
+        """The NLP's input with every hard d0 scaled by ``factor``.
 
         The NLP is infeasible when a higher-priority robot comes at this one
         faster than it can escape (or both are off their plans). Braking straight
         is then often what collides; the smaller d0 admits the plans that intrude
         by at most the difference, and the barrier still shapes them (a penalty
         would not: it lets two robots closing at 4 m/s pass through each other
-        between matching points). Warm-started from braking, since the failed
-        solve's iterate is no guide.
+        between matching points).
         """
         d0 = np.where(data.hard, data.d0 * factor, data.d0)
         b_prev = data.b_prev + data.d0 - d0
         decay = np.where(b_prev < 0, 1.0, np.where(data.hard, 1.0 - self.config.barrier.gamma, data.decay))
-        relaxed = replace(data, d0=d0, b_prev=b_prev, decay=decay, path_scale=self.config.weights.path_yield)
-        brake = braking_plan(0.0, data.q0, self.config)  # states and controls do not depend on the clock
-        return relaxed, self._keep_right(brake.states), brake.controls, True
+        return replace(data, d0=d0, b_prev=b_prev, decay=decay, path_scale=self.config.weights.path_yield)
 
     @staticmethod
     def _keep_right(states: np.ndarray) -> np.ndarray:
