@@ -4,6 +4,7 @@ robot_radius_m: 0.35      # disc radius of every robot [m]
 safety_margin_m: 0.0      # extra clearance on top of the radius [m]
 comm_radius_m: 8.0        # communication radius R of the neighbour sets [m]; the paper's 1.5 m < two braking distances
 workers: 1                # threads planning a fleet at once (the A* releases the GIL)
+start_escape_depth_m: 0.3 # ours: a start disc overlapping an obstacle this deep [m] escapes along non-decreasing clearance (0 = never)
 ags:
   order: 4                # AGS order N (the paper's figure shows 4)
   penalty_radius_m: 0.2   # virtual obstacle disc around each lower-order turning point [m]

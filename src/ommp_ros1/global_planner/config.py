@@ -6,6 +6,7 @@ dimensionless multipliers of a cell's base travel cost (1 for a free cell).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 SEARCH_MODES = ("penalty", "closed")
@@ -165,12 +166,22 @@ class GlobalPlannerConfig:
             0.4 s before contact and passed 0.46 m apart. 8 m equals the local
             planner's ``barrier.radius_m`` (what it could use anyway).
         workers: threads planning robots of a fleet at once (the search releases the GIL).
+        start_escape_depth_m: ours: a start whose disc overlaps an obstacle by at
+            most this depth [m] (radius plus margin minus its clearance) is joined
+            by a straight escape segment, along which the clearance never
+            decreases, to the nearest free cell (odometry drift towards a shelf,
+            a disc left touching a wall by an evasive move); deeper, or with the
+            centre itself on an obstacle, it stays StartOccupied. 0 = no escape.
+            0.3 m is most of a 0.35 m robot: only a pose within 5 cm of the
+            obstacle's face, a map or localisation error rather than drift, is
+            refused. Goals never escape (a goal in collision is an error).
     """
 
     robot_radius_m: float = 0.35
     safety_margin_m: float = 0.0
     comm_radius_m: float = 8.0
     workers: int = 1
+    start_escape_depth_m: float = 0.3
     ags: AgsConfig = field(default_factory=AgsConfig)
     fit: FitConfig = field(default_factory=FitConfig)
     replan: ReplanConfig = field(default_factory=ReplanConfig)
@@ -185,6 +196,8 @@ class GlobalPlannerConfig:
             raise ValueError(f"comm_radius_m must be > 0, got {self.comm_radius_m}")
         if not 1 <= self.workers <= 64:
             raise ValueError(f"workers must lie in [1, 64], got {self.workers}")
+        if not (math.isfinite(self.start_escape_depth_m) and self.start_escape_depth_m >= 0):
+            raise ValueError(f"start_escape_depth_m must be finite and >= 0, got {self.start_escape_depth_m}")
         self.ags.validate()
         self.fit.validate()
         self.replan.validate()

@@ -25,6 +25,8 @@ def test_yaml_file_equals_the_defaults():
     ({"replan": {"mode": "open"}}, "mode must be one of penalty, closed"),
     ({"robot_radius_m": -1.0}, "robot_radius_m"),
     ({"ags": {"coarsen": 9}}, "coarsen"),
+    ({"start_escape_depth_m": -0.1}, "start_escape_depth_m must be finite and >= 0"),
+    ({"start_escape_depth_m": float("nan")}, "start_escape_depth_m"),
 ])
 def test_bad_values_are_config_errors(data, match):
     with pytest.raises(ConfigError, match=match):
