@@ -14,7 +14,10 @@ The object is immutable afterwards, so several threads may plan with it at once.
   with the given regions penalised (or closed); pair it with
   ``replanning.choose_path`` for the travel-time choice.
 
-Poses are ``Pose2D`` or ``(x, y[, yaw])`` in the map frame [m, rad].
+Poses are ``Pose2D`` or ``(x, y[, yaw])`` in the map frame [m, rad]. A start
+whose disc overlaps an obstacle (odometry drift, a disc left touching a wall) by
+at most ``start_escape_depth_m`` is planned along an escape segment out of it
+(``end_cell``, ``GlobalPath.escape_m``); a goal in collision is always an error.
 """
 from __future__ import annotations
 
@@ -34,6 +37,10 @@ from .nurbs import GridChecker, fit_path, key_indices
 from .replanning import avoid_cost, closed_discs
 
 PoseLike = Union[Sequence[float], np.ndarray]
+End = Tuple[Tuple[int, int], bool]  # an end's search cell (row, col) and whether the pose was moved
+SNAP_CANDIDATES = 16  # nearest free cells tried for a disc-clear pose in the margin
+ESCAPE_CANDIDATES = 48  # for an overlapping start: near corners the nearest ones may turn deeper
+CLEARANCE_TOL_M = 1e-9  # clearance "decreases" only by more than rounding
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,6 +59,11 @@ class GlobalPath:
         ags_s: time spent searching [s].
         fit_s: time spent fitting [s].
         fit_rounds: fitting rounds used.
+        escape_m: length of the leading straight segment that takes a start whose
+            disc overlapped an obstacle out of it [m] (0 = the start was disc-clear).
+            Along it the clearance never decreases until the disc is clear, and the
+            disc stays clear from there; the rest of the path is disc-clear. Whoever
+            checks the path for collisions allows exactly this segment.
     """
 
     robot: str
@@ -64,6 +76,7 @@ class GlobalPath:
     ags_s: float = 0.0
     fit_s: float = 0.0
     fit_rounds: int = 1
+    escape_m: float = 0.0
 
     @property
     def length_m(self) -> float:
@@ -150,37 +163,101 @@ class GlobalPlanner:
         margin, while the robot's disc there is clear, is joined by a straight,
         disc-clear segment to the nearest free cell (a robot that drifted a few
         centimetres towards a wall can still be planned from where it stands).
+        A *start* whose disc overlaps an obstacle by at most
+        ``start_escape_depth_m``, its centre off the obstacle, is joined instead by
+        an escape segment: straight, its clearance never decreasing while the disc
+        overlaps, the disc clear from there on, ending on a free cell (the robot
+        backs out of the obstacle, never deeper, never into another one). Goals
+        never escape.
 
         Raises:
-            OutsideMap, StartOccupied, GoalOccupied: as ``cell_of``, when no such cell exists.
+            OutsideMap, GoalOccupied: as ``cell_of``, when no such cell exists.
+            StartOccupied: as ``cell_of``; for an overlapping start, naming the
+                overlap depth [m] and why it cannot escape.
         """
         try:
             return self.cell_of(robot, what, pose), False
-        except (StartOccupied, GoalOccupied):
-            cell = self._snap(_xy(pose))
+        except (StartOccupied, GoalOccupied) as err:
+            xy = _xy(pose)
+            clearance = self._clearance_at(xy)
+            if clearance >= self.disc_radius_m:
+                cell = self._snap(xy, escape=False)
+            elif what == "start":
+                cell = self._escape(robot, xy, clearance, err)
+            else:
+                raise
             if cell is None:
                 raise
             return cell, True
 
-    def _snap(self, xy: Tuple[float, float]) -> Optional[Tuple[int, int]]:
-        """Nearest free cell joined to ``xy`` by a segment keeping the disc clear, if any."""
-        radius = self.config.robot_radius_m + self.config.safety_margin_m
-        limit = radius + self.map.resolution
-        if self.map.clearance_at(xy[0], xy[1], limit) < radius:
-            return None  # the disc itself collides
+    @property
+    def disc_radius_m(self) -> float:
+        """Radius that must stay off the obstacles: robot radius plus safety margin [m]."""
+        return self.config.robot_radius_m + self.config.safety_margin_m
+
+    def escape_length_m(self, start: PoseLike, start_cell: Tuple[int, int]) -> float:
+        """Length of the escape segment from an overlapping ``start`` to its cell [m] (0 if none)."""
+        xy = _xy(start)
+        if self._clearance_at(xy) >= self.disc_radius_m:
+            return 0.0
+        centre = self._centre(start_cell)
+        return math.hypot(centre[0] - xy[0], centre[1] - xy[1])
+
+    def _clearance_at(self, xy: Tuple[float, float]) -> float:
+        """Exact clearance of the point [m], capped one cell beyond the inflation."""
+        return self.map.clearance_at(xy[0], xy[1], self.inflation_m + self.map.resolution)
+
+    def _escape(self, robot: str, xy: Tuple[float, float], clearance: float,
+                err: PlannerError) -> Tuple[int, int]:
+        """The free cell an overlapping start escapes to, or StartOccupied naming the depth."""
+        depth = self.disc_radius_m - clearance
+        bound = self.config.start_escape_depth_m
+        cell = None
+        if clearance <= 0.0:
+            why = f"its centre is on an obstacle (overlap >= {depth:.3f} m)"
+        elif depth > bound:
+            why = f"its disc overlaps an obstacle by {depth:.3f} m, deeper than start_escape_depth_m {bound:.3f} m"
+        else:
+            cell = self._snap(xy, escape=True)
+            why = (f"its disc overlaps an obstacle by {depth:.3f} m and no straight segment of "
+                   f"non-decreasing clearance leads to a free cell")
+        if cell is None:
+            raise StartOccupied(f"{err}; {why}", robot=robot, cell=err.cell) from None
+        return cell
+
+    def _snap(self, xy: Tuple[float, float], escape: bool) -> Optional[Tuple[int, int]]:
+        """Nearest free cell joined to ``xy`` by an acceptable straight segment, if any.
+
+        The segment (sampled every quarter cell, as the fit's check samples curves)
+        must keep the disc clear, or with ``escape`` satisfy ``_segment_ok``'s escape rule.
+        An escape looks one ``start_escape_depth_m`` further and at more candidates.
+        """
+        res = self.map.resolution
         row, col = (int(v) for v in self.map.world_to_cell(*xy))
-        reach = int(math.ceil(self.inflation_m / self.map.resolution)) + 1
+        extra = self.config.start_escape_depth_m if escape else 0.0
+        reach = int(math.ceil((self.inflation_m + extra) / res)) + 1
         r0, c0 = max(row - reach, 0), max(col - reach, 0)
         rows, cols = np.nonzero(self.free[r0:row + reach + 1, c0:col + reach + 1])
         cx, cy = self.map.cell_to_world(rows + r0, cols + c0)
         order = np.argsort(np.hypot(cx - xy[0], cy - xy[1]))
-        step = 0.25 * self.map.resolution
-        for k in order[:16]:
-            n = int(math.ceil(math.hypot(cx[k] - xy[0], cy[k] - xy[1]) / step)) + 1
-            seg = np.linspace(xy, (cx[k], cy[k]), n)
-            if all(self.map.clearance_at(float(px), float(py), limit) >= radius for px, py in seg):
+        for k in order[:ESCAPE_CANDIDATES if escape else SNAP_CANDIDATES]:
+            n = int(math.ceil(math.hypot(cx[k] - xy[0], cy[k] - xy[1]) / (0.25 * res))) + 1
+            if self._segment_ok(np.linspace(xy, (cx[k], cy[k]), n), escape):
                 return int(rows[k] + r0), int(cols[k] + c0)
         return None
+
+    def _segment_ok(self, seg: np.ndarray, escape: bool) -> bool:
+        """Whether the sampled segment keeps the disc clear, or, escaping, whether its
+        clearance never decreases while the disc overlaps and the disc stays clear
+        once it is (it leaves the obstacle, never deeper, never into another one)."""
+        radius, previous, clearance = self.disc_radius_m, -math.inf, 0.0
+        for px, py in seg:
+            clearance = self._clearance_at((float(px), float(py)))
+            overlapping = escape and previous < radius
+            if clearance < (previous - CLEARANCE_TOL_M if overlapping else radius):
+                return False
+            previous = clearance
+        return clearance >= radius
 
     def plan(self, robot: str, start: PoseLike, goal: PoseLike) -> GlobalPath:
         """Plan one robot with AGS and fit its curve.
@@ -213,8 +290,8 @@ class GlobalPlanner:
             The errors of ``plan``; NoPathFound when closed regions cut the robot off
             its goal.
         """
-        start_cell = self.end_cell(robot, "start", position)[0]
-        goal_cell = self.end_cell(robot, "goal", goal)[0]
+        ends = self.end_cell(robot, "start", position), self.end_cell(robot, "goal", goal)
+        start_cell, goal_cell = ends[0][0], ends[1][0]
         cfg = self.config.replan
         if region_radius_m is not None:
             if not (math.isfinite(region_radius_m) and region_radius_m >= 0):
@@ -230,7 +307,7 @@ class GlobalPlanner:
             mask = closed_discs(self.map, closed_xy, radius, _xy(position), _xy(goal))
             cost[mask] = 0
             checker = GridChecker(self.free & ~mask, self.map.world_to_cell, self.map.resolution)
-        return self._plan(robot, position, goal, cost, checker)
+        return self._plan(robot, position, goal, cost, checker, ends)
 
     @property
     def blocker_radius_m(self) -> float:
@@ -264,10 +341,12 @@ class GlobalPlanner:
         return dict(zip(ids, results))
 
     def _plan(self, robot: str, start: PoseLike, goal: PoseLike,
-              cost: Optional[np.ndarray], checker: Optional[GridChecker] = None) -> GlobalPath:
+              cost: Optional[np.ndarray], checker: Optional[GridChecker] = None,
+              ends: Optional[Tuple[End, End]] = None) -> GlobalPath:
         t0 = time.perf_counter()
-        start_cell, start_moved = self.end_cell(robot, "start", start)
-        goal_cell, goal_moved = self.end_cell(robot, "goal", goal)
+        if ends is None:
+            ends = self.end_cell(robot, "start", start), self.end_cell(robot, "goal", goal)
+        (start_cell, start_moved), (goal_cell, goal_moved) = ends
         if not self.grid.connected(start_cell, goal_cell):  # the map alone cuts them apart
             raise NoPathFound(f"robot {robot}: goal cell {goal_cell} cannot be reached from start "
                               f"cell {start_cell}", robot=robot, cell=goal_cell)
@@ -277,7 +356,8 @@ class GlobalPlanner:
                               f"{goal_cell} avoiding the given regions", robot=robot, cell=goal_cell)
         t1 = time.perf_counter()
         # the curve runs between the exact poses, or between the cells a moved pose
-        # was joined to (the joining segments are added afterwards)
+        # was joined to (the joining segments are added afterwards): the fit's
+        # collision check never sees a start's escape segment, only free cells
         first = self._centre(start_cell) if start_moved else _xy(start)
         last = self._centre(goal_cell) if goal_moved else _xy(goal)
         polyline = orders[-1].copy()
@@ -291,7 +371,8 @@ class GlobalPlanner:
                                       _xy(goal) if goal_moved else None, self.config.fit.sample_spacing_m)
         t2 = time.perf_counter()
         return GlobalPath(robot=robot, xy=xy, yaw=yaw, curvature=curvature, s=s, weight=s[-1] - s,
-                          orders=orders, ags_s=t1 - t0, fit_s=t2 - t1, fit_rounds=curve.rounds)
+                          orders=orders, ags_s=t1 - t0, fit_s=t2 - t1, fit_rounds=curve.rounds,
+                          escape_m=self.escape_length_m(start, start_cell) if start_moved else 0.0)
 
     def _centre(self, cell: Tuple[int, int]) -> Tuple[float, float]:
         x, y = self.map.cell_to_world(cell[0], cell[1])

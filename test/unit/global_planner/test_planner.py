@@ -80,7 +80,7 @@ def test_pose2d_start_and_goal_are_accepted():
     ((1.0, 1.0), (5.0, 3.0), GoalOccupied, r"robot bad: goal .* cell \(60, 100\)"),
     ((5.0, 3.0), (1.0, 1.0), StartOccupied, r"robot bad: start .* cell \(60, 100\)"),
     ((-1.0, 1.0), (1.0, 1.0), OutsideMap, r"robot bad: start .* cell \(20, -20\)"),
-    ((1.0, 0.2), (1.0, 1.0), StartOccupied, r"cell \(4, 20\)"),
+    ((1.0, 0.08), (1.0, 1.0), StartOccupied, r"cell \(1, 20\)"),  # deeper than the escape bound
 ])
 def test_bad_endpoints_raise_the_right_error_naming_robot_and_cell(start, goal, error, where):
     with pytest.raises(error, match=where) as info:
@@ -130,6 +130,8 @@ def test_poses_inside_the_margin_are_joined_by_a_safe_segment(start, goal, moved
     assert np.allclose(path.weight, path.s[-1] - path.s) and len(path.yaw) == len(path.xy)
 
 
-def test_a_disc_that_really_touches_the_wall_is_still_start_occupied():
-    with pytest.raises(StartOccupied, match=r"robot t: start \(0\.340, 3\.000\) m"):
-        _planner("island").plan("t", (0.34, 3.0), (9.0, 3.0))
+def test_a_disc_that_touches_the_wall_too_deeply_is_still_start_occupied():
+    """A start 0.34 m from the wall now escapes (test_start_escape.py); 0.03 m from it the disc
+    overlaps by 0.32 m, deeper than the 0.3 m bound."""
+    with pytest.raises(StartOccupied, match=r"robot t: start \(0\.080, 3\.000\) m.* by 0\.320 m"):
+        _planner("island").plan("t", (0.08, 3.0), (9.0, 3.0))
