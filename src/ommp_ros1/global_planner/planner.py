@@ -216,7 +216,8 @@ class GlobalPlanner:
         if clearance <= 0.0:
             why = f"its centre is on an obstacle (overlap >= {depth:.3f} m)"
         elif depth > bound:
-            why = f"its disc overlaps an obstacle by {depth:.3f} m, deeper than start_escape_depth_m {bound:.3f} m"
+            why = (f"its disc overlaps an obstacle by {depth:.3f} m, deeper than "
+                   f"start_escape_depth_m {bound:.3f} m")
         else:
             cell = self._snap(xy, escape=True)
             why = (f"its disc overlaps an obstacle by {depth:.3f} m and no straight segment of "

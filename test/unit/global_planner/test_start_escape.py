@@ -12,6 +12,8 @@ from hypothesis import strategies as st
 from ommp_ros1.errors import GoalOccupied, StartOccupied
 from ommp_ros1.global_planner import GlobalPath, GlobalPlanner, GlobalPlannerConfig
 from ommp_ros1.gridmap import GridMap
+from ommp_ros1.local_planner.config import LocalPlannerConfig
+from ommp_ros1.local_planner.sim import FleetSim
 
 from .conftest import RADIUS_FREE as RADIUS
 from .conftest import RES, disc_clear, island_map, planned_fleet, warehouse_map
@@ -155,3 +157,22 @@ def test_the_fleet_service_plans_and_replans_an_overlapping_robot():
 class _Blocker:
     def __init__(self, robot: str, xy) -> None:
         self.robot, self.xy, self.reason, self.since_s = robot, xy, "stopped", 0.0
+
+
+@pytest.mark.parametrize("depth", [0.03, 0.15])
+def test_the_local_planner_drives_an_overlapping_robot_out_and_on_to_its_goal(depth):
+    """The liveness this is for: closed loop on the ROS-free plant, the local planner's own radius."""
+    local = LocalPlannerConfig()
+    radius = local.model.robot_radius_m
+    grid = warehouse_map()
+    start, goal = (3.2, SHELF_Y - radius + depth), (6.2, 0.6)
+    path = GlobalPlanner(grid, GlobalPlannerConfig(robot_radius_m=radius)).plan("r", start, goal)
+    sim = FleetSim(local, grid)
+    robot = sim.add("r", [start[0], start[1], 0.0, 0.0, 0.0], path.xy)  # facing along the shelf
+    sim.run(6.0)
+    trace = robot.trace
+    clear = np.array([grid.clearance_at(x, y, radius + 0.2) for x, y in trace[:, 1:3]])
+    out = int(np.argmax(clear >= radius))
+    assert clear[out] >= radius and trace[out, 0] <= 2.0  # out of the shelf within 2 s
+    assert clear.min() >= clear[0] - 1e-3 and clear[out:].min() >= radius - 1e-3  # never deeper, then clear
+    assert math.dist(trace[-1, 1:3], goal) <= 0.1
