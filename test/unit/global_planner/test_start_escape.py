@@ -49,7 +49,12 @@ def assert_escapes(planner: GlobalPlanner, path: GlobalPath, start, goal) -> Non
     out = int(np.argmax(clear >= RADIUS))  # the first sample where the disc is clear
     assert np.diff(clear[:out + 1]).min(initial=0.0) >= -1e-9  # never deeper while overlapping
     assert clear[out:].min() >= RADIUS  # and never into another obstacle
-    assert disc_clear(grid, path.xy[~head | (path.s >= path.escape_m - 1e-9)], RADIUS) >= RADIUS
+    rest = path.xy[path.s >= path.escape_m - 1e-9]
+    assert disc_clear(grid, rest, RADIUS) >= RADIUS
+    # the configuration-space check passes everything after the escape, which alone starts inside
+    rows, cols = grid.world_to_cell(path.xy[:, 0], path.xy[:, 1])
+    free = planner.free[rows, cols]
+    assert not free[0] and free[path.s >= path.escape_m - 1e-9].all()
     assert np.linalg.norm(np.diff(path.xy, axis=0), axis=1).max() <= 0.05 + 1e-9
 
 
