@@ -18,7 +18,10 @@ The fake-base process also counts the 0x111 that arrived: ``rx Hz`` within the
 window, and ``rx+1s`` including what it read up to 1 s after the window (a
 starved fake-base process lags; frames lost on the bus lower both). ``--rt-priority N`` gives each driver's 0x111 thread SCHED_FIFO priority N (the
 production setting where the robot permits it); ``--no-phase-lock`` shows what
-the plain 200 Hz grid does to latency. ``--json FILE`` writes ``rate_hz``,
+the plain 200 Hz grid does to latency. ``--load N`` adds N busy processes (the
+local planners' solves on a full machine); each driver then also reports its
+feedback faults (0x221 silent for ``feedback_timeout_s``: the base is stopped)
+and the share of the window it spent out of RUNNING. ``--json FILE`` writes ``rate_hz``,
 ``jitter_p99_ms``, ``latency_p99_ms`` and ``cpu_per_driver`` (% of one core),
 each a list with one value per driver.
 """
@@ -49,6 +52,7 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-phase-lock", action="store_true", help="plain 200 Hz grid, for comparison")
     parser.add_argument("--rt-priority", type=int, default=0,
                         help="SCHED_FIFO priority of each driver's 0x111 thread (0 = normal scheduler)")
+    parser.add_argument("--load", type=int, default=0, help="busy processes beside the fleet (default 0)")
     parser.add_argument("--json", metavar="FILE", help="write the per-driver figures as JSON")
 
 
@@ -67,16 +71,18 @@ def run(args: argparse.Namespace) -> int:
                           args=(port, ch, args.cmd_rate, not args.no_phase_lock, args.rt_priority, window, go,
                                 results))
               for ch in channels]
+    procs += [ctx.Process(target=_busy_worker, args=(go, window), daemon=True) for _ in range(args.load)]
     for proc in procs:
         proc.start()
+    waited = len(procs) - args.load
     figures: Dict[str, dict] = {}
     try:
-        for _ in procs:  # every process is set up (bus open, driver enabled) before the window
+        for _ in range(waited):  # every process is set up (bus open, driver enabled) before the window
             results.get(timeout=120)
         window[0] = time.time() + _WARMUP_S
         window[1] = window[0] + args.duration
         go.set()
-        for _ in procs:
+        for _ in range(waited):
             item = results.get(timeout=args.duration + _WARMUP_S + 60)
             figures[item.pop("who")] = item
     except queue.Empty:
@@ -101,14 +107,15 @@ def _report(args: argparse.Namespace, channels: List[str], figures: Dict[str, di
     print(f"bench can: {args.robots} drivers x {args.duration:g} s, commands at {args.cmd_rate:g} Hz, "
           f"phase lock {'off' if args.no_phase_lock else 'on'}, "
           f"tx priority {'SCHED_FIFO %d' % args.rt_priority if args.rt_priority else 'normal'}, "
-          f"one process per driver")
+          f"one process per driver, {args.load} busy processes beside")
     print(f"{'channel':10} {'rate Hz':>8} {'rx Hz':>8} {'rx+1s':>8} {'jit p50':>8} {'jit p99':>8} {'lat p50':>8} "
-          f"{'lat p99':>8} {'cpu %':>6} {'proc %':>7}")
+          f"{'lat p99':>8} {'cpu %':>6} {'proc %':>7} {'faults':>6} {'halt %':>6}")
     for ch, row in zip(channels, rows):
         print(f"{ch:10} {row['rate_hz']:8.2f} {bases['rx_hz'][ch]:8.2f} {bases['rx_late_hz'][ch]:8.2f} "
               f"{row['jitter_p50_ms']:8.3f} "
               f"{row['jitter_p99_ms']:8.3f} {row['latency_p50_ms']:8.3f} {row['latency_p99_ms']:8.3f} "
-              f"{row['cpu_pct']:6.2f} {row['process_cpu_pct']:7.2f}")
+              f"{row['cpu_pct']:6.2f} {row['process_cpu_pct']:7.2f} {row['feedback_faults']:6d} "
+              f"{row['halted_pct']:6.1f}")
     med = {key: statistics.median(r[key] for r in rows) for key in rows[0]}
     print(f"{'median':10} {med['rate_hz']:8.2f} {statistics.median(bases['rx_hz'].values()):8.2f} "
           f"{statistics.median(bases['rx_late_hz'].values()):8.2f} "
@@ -117,7 +124,8 @@ def _report(args: argparse.Namespace, channels: List[str], figures: Dict[str, di
     checks = [("rate within 200 Hz +- 1 %", all(abs(r["rate_hz"] - 200.0) <= 2.0 for r in rows)),
               ("jitter p99 <= 1 ms", all(r["jitter_p99_ms"] <= 1.0 for r in rows)),
               ("latency p99 <= 5 ms", all(r["latency_p99_ms"] <= 5.0 for r in rows)),
-              ("driver CPU <= 5 % of a core", all(r["cpu_pct"] <= 5.0 for r in rows))]
+              ("driver CPU <= 5 % of a core", all(r["cpu_pct"] <= 5.0 for r in rows)),
+              ("no feedback fault", all(r["feedback_faults"] == 0 for r in rows))]
     for label, ok in checks:
         print(f"  {'PASS' if ok else 'FAIL'}  {label} (every driver)")
     print(f"  fake bases process: {bases['cpu_pct']:.1f} % of a core for {len(channels)} bases; "
@@ -125,7 +133,9 @@ def _report(args: argparse.Namespace, channels: List[str], figures: Dict[str, di
     if args.json:
         doc = {"rate_hz": [r["rate_hz"] for r in rows], "jitter_p99_ms": [r["jitter_p99_ms"] for r in rows],
                "latency_p99_ms": [r["latency_p99_ms"] for r in rows],
-               "cpu_per_driver": [r["cpu_pct"] for r in rows]}
+               "cpu_per_driver": [r["cpu_pct"] for r in rows],
+               "feedback_faults": [r["feedback_faults"] for r in rows],
+               "halted_pct": [r["halted_pct"] for r in rows], "load": args.load}
         with open(args.json, "w", encoding="utf-8") as stream:
             json.dump(doc, stream, indent=1)
         print(f"wrote {args.json}")
@@ -138,6 +148,12 @@ def _broker_worker(channels: List[str], results) -> None:
         results.put(broker.port)
         while True:
             time.sleep(1.0)
+
+
+def _busy_worker(go, window) -> None:
+    go.wait()
+    while time.time() < window[1]:
+        sum(i * i for i in range(10000))
 
 
 def _sleep_until(wall: float) -> None:
@@ -212,7 +228,9 @@ def _driver_worker(port: int, channel: str, cmd_rate: float, phase_lock: bool, r
         results.put({"ready": channel})
         go.wait()
         t_start, t_end = window[0], window[1]
-        (cpu0, proc0), (cpu1, proc1) = _command(driver, cmd_rate, t_start, t_end)
+        faults0 = driver.status().counts["feedback_faults"]
+        (cpu0, proc0), (cpu1, proc1), halted = _command(driver, cmd_rate, t_start, t_end)
+        faults = driver.status().counts["feedback_faults"] - faults0
         periods = np.array(driver.periods_s) * 1e3
         latencies = np.array(driver.latencies_s) * 1e3
     finally:
@@ -227,15 +245,20 @@ def _driver_worker(port: int, channel: str, cmd_rate: float, phase_lock: bool, r
                  "latency_p50_ms": _percentile(latencies, 50),
                  "latency_p99_ms": _percentile(latencies, 99),
                  "cpu_pct": 100.0 * (cpu1 - cpu0) / span,
-                 "process_cpu_pct": 100.0 * (proc1 - proc0) / span})
+                 "process_cpu_pct": 100.0 * (proc1 - proc0) / span,
+                 "feedback_faults": faults, "halted_pct": 100.0 * halted})
 
 
 def _command(driver, cmd_rate: float, t_start: float, t_end: float):
     """Publish wheel commands at ``cmd_rate`` until ``t_end`` like a local planner; return the
-    (driver-thread, process) CPU seconds at ``t_start`` and at ``t_end``."""
+    (driver-thread, process) CPU seconds at ``t_start`` and at ``t_end``, and the share of the
+    commands given while the driver was not RUNNING (its base held at zero speed)."""
+    from ..can.driver import DriverState
+
     period = 1.0 / cmd_rate
     tick = time.perf_counter()
     first = None
+    given = halted = 0
     while True:
         now_wall = time.time()
         if first is None and now_wall >= t_start:
@@ -243,7 +266,10 @@ def _command(driver, cmd_rate: float, t_start: float, t_end: float):
             driver.periods_s.clear()
             first = (driver.thread_cpu_s() or 0.0, _proc_cpu_s())
         if now_wall >= t_end:
-            return first, (driver.thread_cpu_s() or 0.0, _proc_cpu_s())
+            return first, (driver.thread_cpu_s() or 0.0, _proc_cpu_s()), halted / max(given, 1)
+        if first is not None:
+            given += 1
+            halted += driver.state is not DriverState.RUNNING
         phase = 2.0 * math.pi * 0.2 * now_wall  # slowly varying, within every limit
         driver.set_wheel_command(0.4 + 0.1 * math.sin(phase), 0.4 - 0.1 * math.sin(phase))
         tick += period
