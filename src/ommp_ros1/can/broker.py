@@ -69,6 +69,12 @@ class _Client(asyncio.Protocol):
 
     def data_received(self, data: bytes) -> None:  # noqa: D102
         self._buffer += data
+        try:
+            self._consume()
+        finally:
+            self._broker.flush()  # one write per receiver for all the frames of this chunk
+
+    def _consume(self) -> None:
         while True:
             end = self._buffer.find(b">")
             if end < 0:
@@ -119,6 +125,7 @@ class Broker:
         self._requested_port = port
         self._allowed: Optional[Set[str]] = None if channels is None else set(channels)
         self._members: Dict[str, List[_Client]] = {}
+        self._pending: Dict[_Client, List[bytes]] = {}
         self._server: Optional[asyncio.AbstractServer] = None
         self.connected: Set[_Client] = set()
         self.stats: Counter = Counter()
@@ -163,7 +170,7 @@ class Broker:
         return len(self._members.get(channel, []))
 
     def forward(self, sender: _Client, words: List[bytes]) -> None:
-        """Deliver one ``send`` (words after the verb) to the channel's other clients."""
+        """Queue one ``send`` (words after the verb) for the channel's other clients (see flush)."""
         line = _frame_line(words)
         if line is None:
             self.stats["malformed"] += 1
@@ -176,7 +183,15 @@ class Broker:
             if client.transport.get_write_buffer_size() > MAX_BUFFERED_BYTES:
                 self.stats["dropped"] += 1
                 continue
-            client.transport.write(line)
+            self._pending.setdefault(client, []).append(line)
+
+    def flush(self) -> None:
+        """Write the queued frames, one write per client: a sender's chunk often holds several
+        frames (a base sends six per 20 ms), and a write per frame cost a syscall each."""
+        pending, self._pending = self._pending, {}
+        for client, lines in pending.items():
+            if not client.transport.is_closing():
+                client.transport.write(b"".join(lines))
 
 
 def _frame_line(words: List[bytes]) -> Optional[bytes]:
