@@ -34,6 +34,7 @@ catkin_install_python(PROGRAMS
   nodes/move_base_server
   nodes/base_driver
   nodes/fake_base
+  nodes/fake_fleet
   nodes/can_bus
   nodes/global_planner
   nodes/local_planner

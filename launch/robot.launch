@@ -9,6 +9,7 @@
   <arg name="y" default="0.0"/>
   <arg name="yaw" default="0.0" doc="[rad]"/>
   <arg name="sim" default="false" doc="true: a fake base on the loopback bus instead of a real one"/>
+  <arg name="fake_base" default="$(arg sim)" doc="start this robot's fake base (false: the fleet's fake_fleet serves it)"/>
   <arg name="robot_radius" default="0.35" doc="disc radius [m] (the robots file's)"/>
   <arg name="model" default="scout_mini" doc="a key of config/base_models.yaml (scout_mini, tracer, ...)"/>
   <!-- the bus on a real robot -->
@@ -52,7 +53,7 @@
       </rosparam>
     </node>
 
-    <node if="$(arg sim)" pkg="ommp_ros1" type="fake_base" name="fake_base" output="$(arg output)">
+    <node if="$(arg fake_base)" pkg="ommp_ros1" type="fake_base" name="fake_base" output="$(arg output)">
       <rosparam command="load" file="$(arg fake_base_config)" ns="fake_base"/>
       <param name="fake_base/model" value="$(arg model)"/>
       <rosparam param="initial_pose" subst_value="true">[$(arg x), $(arg y), $(arg yaw)]</rosparam>

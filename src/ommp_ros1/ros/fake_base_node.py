@@ -10,11 +10,13 @@ Publishes: ``true_pose`` (geometry_msgs/PoseStamped), the simulated ground truth
 Subscribes (fault injection at run time, private topics):
     ``~estop`` (std_msgs/Bool), ``~reboot`` (std_msgs/Empty), ``~error_code`` (std_msgs/UInt16),
     ``~loss_probability`` (std_msgs/Float64), ``~latency`` (std_msgs/Float64, seconds).
+A whole simulated fleet's bases run in one ``fake_fleet`` process instead (same topics).
 """
 from __future__ import annotations
 
 import argparse
 import sys
+from typing import Any, Mapping, Optional, Sequence
 
 import rospy
 from geometry_msgs.msg import PoseStamped
@@ -30,12 +32,42 @@ from .base_driver_node import read_bus_params
 from .conversions import pose_to_msg
 
 
-def _config() -> FakeBaseConfig:
-    data = dict(rospy.get_param("~fake_base", {}) or {})
-    initial = rospy.get_param("~initial_pose", None)
+def base_config(data: Mapping[str, Any], initial: Optional[Sequence[float]], where: str) -> FakeBaseConfig:
+    """The base's configuration from a ``fake_base`` dict, with ``initial`` [x, y, yaw] as its pose."""
+    data = dict(data or {})
     if initial is not None:
         data["x_m"], data["y_m"], data["yaw_rad"] = (float(v) for v in initial)
-    return from_dict(FakeBaseConfig, data, "~fake_base")
+    return from_dict(FakeBaseConfig, data, where)
+
+
+class BaseTopics:
+    """One base's ROS side: ``<prefix>true_pose`` and the fault-injection topics under ``<private>``."""
+
+    def __init__(self, base: FakeBase, prefix: str, private: str, frame_id: str) -> None:
+        self.base, self.frame_id = base, frame_id
+        self.pub = rospy.Publisher(f"{prefix}true_pose", PoseStamped, queue_size=10)
+        self.subs = [rospy.Subscriber(f"{private}{topic}", kind, self._guarded(action))
+                     for topic, kind, action in (
+                         ("estop", Bool, lambda m: base.estop(m.data)),
+                         ("reboot", Empty, lambda m: base.reboot()),
+                         ("error_code", UInt16, lambda m: base.set_error(m.data)),
+                         ("loss_probability", Float64, lambda m: base.set_loss(m.data)),
+                         ("latency", Float64, lambda m: base.set_latency(m.data)))]
+
+    def publish(self, stamp: rospy.Time) -> None:
+        """The base's true pose now."""
+        msg = PoseStamped(pose=pose_to_msg(self.base.true_pose()))
+        msg.header.stamp, msg.header.frame_id = stamp, self.frame_id
+        self.pub.publish(msg)
+
+    @staticmethod
+    def _guarded(action):
+        def callback(msg) -> None:
+            try:
+                action(msg)
+            except ValueError as err:
+                rospy.logwarn(f"fake_base: {err}")
+        return callback
 
 
 def main() -> None:
@@ -44,7 +76,8 @@ def main() -> None:
     rospy.init_node("fake_base")
     logbridge.attach()
     try:
-        config = _config()
+        config = base_config(rospy.get_param("~fake_base", {}), rospy.get_param("~initial_pose", None),
+                             "~fake_base")
         params = read_bus_params()
         bus = open_bus(params, timeout_s=float(rospy.get_param("~bus_timeout", 10.0)))
     except (OmmpError, TypeError, ValueError) as err:
@@ -56,27 +89,8 @@ def main() -> None:
         bus.shutdown()
 
     rospy.on_shutdown(shutdown)
-    frame_id = rospy.get_param("~frame_id", "map")
-    pose_pub = rospy.Publisher("true_pose", PoseStamped, queue_size=10)
-
-    def publish(_event) -> None:
-        msg = PoseStamped(pose=pose_to_msg(base.true_pose()))
-        msg.header.stamp, msg.header.frame_id = rospy.Time.now(), frame_id
-        pose_pub.publish(msg)
-
-    def guarded(action):
-        def callback(msg) -> None:
-            try:
-                action(msg)
-            except ValueError as err:
-                rospy.logwarn(f"fake_base: {err}")
-        return callback
-
-    rospy.Subscriber("~estop", Bool, guarded(lambda m: base.estop(m.data)))
-    rospy.Subscriber("~reboot", Empty, guarded(lambda m: base.reboot()))
-    rospy.Subscriber("~error_code", UInt16, guarded(lambda m: base.set_error(m.data)))
-    rospy.Subscriber("~loss_probability", Float64, guarded(lambda m: base.set_loss(m.data)))
-    rospy.Subscriber("~latency", Float64, guarded(lambda m: base.set_latency(m.data)))
-    rospy.Timer(rospy.Duration(1.0 / float(rospy.get_param("~pose_rate", 50.0))), publish)
+    topics = BaseTopics(base, "", "~", rospy.get_param("~frame_id", "map"))
+    rospy.Timer(rospy.Duration(1.0 / float(rospy.get_param("~pose_rate", 50.0))),
+                lambda _event: topics.publish(rospy.Time.now()))
     rospy.loginfo("fake_base: %s model on %s, in standby", config.model, describe(params))
     rospy.spin()

@@ -24,6 +24,8 @@ Parameters:
     ~precompile (bool, true): build (or find in the cache) the local planners' compiled NLP
         once, before the robots start, instead of every robot compiling it at once;
         ~local_planner_config (str): their YAML (default config/local_planner.yaml).
+    ~fake_fleet (bool, true): with robot_args sim, all fake bases run in one ``fake_fleet``
+        process (half the CPU of a ``fake_base`` node per robot); false: one per robot.
     ~record (str, ""): a bag file to record the fleet's topics to (RECORDED_TOPICS).
 Publishes:
     /diagnostics (diagnostic_msgs/DiagnosticArray): one status per robot, 1 Hz.
@@ -36,7 +38,7 @@ import os
 import threading
 from pathlib import Path
 from typing import Any, Dict, List, Mapping, Sequence, Tuple
-from xml.sax.saxutils import quoteattr
+from xml.sax.saxutils import escape, quoteattr
 
 import roslaunch
 import roslaunch.parent
@@ -116,10 +118,14 @@ def robot_launch_xml(robot: RobotSpec, namespace: str, launch_file: str,
 
 
 def node_xml(namespace: str, pkg: str, kind: str, name: str, params: Mapping[str, Any],
-             args: str = "", rosparam_files: Mapping[str, str] = ()) -> str:
-    """Launch XML of one node inside ``namespace``, with ``<param>``s and ``<rosparam load>``s."""
+             args: str = "", rosparam_files: Mapping[str, str] = (), rosparams: Mapping[str, Any] = ()) -> str:
+    """Launch XML of one node inside ``namespace``, with ``<param>``s, ``<rosparam load>``s and
+    inline ``<rosparam>`` values (any YAML-able value)."""
+    import yaml
     inner = [f"    <rosparam command=\"load\" file={quoteattr(f)} ns={quoteattr(ns)}/>"
              for ns, f in dict(rosparam_files).items()]
+    inner += [f"    <rosparam param={quoteattr(k)}>{escape(yaml.safe_dump(v, default_flow_style=True).strip())}"
+              "</rosparam>" for k, v in dict(rosparams).items()]
     inner += [f"    <param name={quoteattr(k)} value={quoteattr(str(v))}/>" for k, v in params.items()]
     return (f"<launch>\n  <group ns={quoteattr(namespace)}>\n"
             f"  <node pkg={quoteattr(pkg)} type={quoteattr(kind)} name={quoteattr(name)} "
@@ -266,12 +272,26 @@ def _map_file() -> str:
     return path or (str(shipped_paths(name)[0]) if name else "")
 
 
-def _fleet_nodes(robots, radius: float, namespace: str, ids) -> List[str]:
-    """The global planner and rosbag record, as launch XML, when asked for."""
+def fake_fleet_xml(robots: Sequence[RobotSpec], namespace: str, extra: Mapping[str, Any], config: str) -> str:
+    """Launch XML of the ``fake_fleet`` node serving every robot's channel of the loopback bus."""
+    entries = [{"id": r.id, "channel": can_channel(namespace, r.id), "x": float(r.start.x),
+                "y": float(r.start.y), "yaw": float(r.start.yaw)} for r in robots]
+    bus = {"interface": "socketcand", "host": "127.0.0.1", "port": int(extra.get("can_port", 29536))}
+    return node_xml(namespace, "ommp_ros1", "fake_fleet", "fake_fleet",
+                    {"fake_base/model": extra.get("model", "scout_mini")}, rosparam_files={"fake_base": config}, rosparams={"robots": entries, "bus": bus})
+
+
+def _fleet_nodes(robots, radius: float, namespace: str, extra: Mapping[str, Any]) -> List[str]:
+    """The loopback bus, the fleet's fake bases, the global planner and rosbag record, as launch
+    XML, when asked for."""
     out = []
     port = int(rospy.get_param("~can_port", 0))
     if port:  # started first, so the spawner stops it last: drivers shut down on a live bus
         out.append(node_xml(namespace, "ommp_ros1", "can_bus", "can_bus", {"port": port}))
+    if extra.get("sim") and not extra.get("fake_base", True):
+        config = extra.get("fake_base_config") or str(Path(_default_launch()).parents[1] / "config"
+                                                      / "fake_base.yaml")
+        out.append(fake_fleet_xml(robots, namespace, extra, config))
     if rospy.get_param("~global_planner", True):
         config = rospy.get_param("~planner_config", "") or str(Path(_default_launch()).parents[1]
                                                                / "config" / "global_planner.yaml")
@@ -280,7 +300,8 @@ def _fleet_nodes(robots, radius: float, namespace: str, ids) -> List[str]:
                             rosparam_files={"planner": config}))
     bag = rospy.get_param("~record", "") or ""
     if bag:
-        out.append(node_xml(namespace, "rosbag", "record", "record", {}, record_args(bag, ids, namespace)))
+        out.append(node_xml(namespace, "rosbag", "record", "record", {},
+                            record_args(bag, [r.id for r in robots], namespace)))
         rospy.loginfo("fleet_spawner: recording the fleet's topics to %s", bag)
     return out
 
@@ -295,6 +316,8 @@ def main() -> None:
         logbridge.fatal("fleet_spawner: %s", err)
     launch_file = rospy.get_param("~robot_launch", "") or _default_launch()
     extra = dict(rospy.get_param("~robot_args", {}) or {})
+    if extra.get("sim") and rospy.get_param("~fake_fleet", True) and rospy.get_param("~spawn_robots", True):
+        extra.setdefault("fake_base", False)  # the fleet's bases in one fake_fleet process
     timeout_s = float(rospy.get_param("~startup_timeout_s", 60.0))
     namespace = rospy.get_namespace()
     ids = [r.id for r in robots]
@@ -304,7 +327,7 @@ def main() -> None:
                              **extra}) for r in robots]
     if not rospy.get_param("~spawn_robots", True):
         xml = []  # a lab host: each robot runs robot.launch on its own computer
-    xml = _fleet_nodes(robots, radius, namespace, ids) + xml
+    xml = _fleet_nodes(robots, radius, namespace, extra) + xml
     if rospy.get_param("~precompile", True) and extra.get("local_planner", True):
         config_path = extra.get("local_planner_config") or str(Path(launch_file).parents[1] / "config"
                                                                / "local_planner.yaml")
