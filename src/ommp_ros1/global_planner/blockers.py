@@ -83,6 +83,11 @@ class BlockerTracker:
         with self._lock:
             self._odom[robot] = (float(xy[0]), float(xy[1]))
 
+    def forget_odometry(self, robot: str) -> None:
+        """Drop a robot's odometry (no longer followed: its state speaks for it again)."""
+        with self._lock:
+            self._odom.pop(robot, None)
+
     def unresponsive(self, now_s: float) -> List[Blocker]:
         """Robots that once published a state and have not for ``state_timeout_s``, by id."""
         with self._lock:

@@ -28,7 +28,7 @@ Subscribes (per robot id): ``<id>/state`` (RobotState), ``<id>/goal`` (PoseStamp
     path, hence T_opti; without fresh ones the states' progress gives it),
     ``<id>/odom`` (nav_msgs/Odometry from the base driver; composed with the
     robot's start pose, the static map -> <id>/odom, it locates a robot whose
-    planner died).
+    planner died; subscribed only while the robot's state is silent).
 Publishes (per robot id): ``<id>/global_path`` (nav_msgs/Path, latched),
     ``<id>/weighted_path`` (WeightedPath, latched), ``<id>/planner_status``
     (PlannerStatus, latched), ``<id>/neighbours`` (NeighbourSet); and for the fleet
@@ -139,6 +139,7 @@ class GlobalPlannerNode:
         self.tracker = BlockerTracker(self.state_timeout, config.replan.blocked_after_s)
         self.pub_unresponsive = rospy.Publisher("unresponsive_robots", MovingObstacleArray, queue_size=1)
         self._replanned: Dict[str, bool] = {}
+        self._odom_subs: Dict[str, rospy.Subscriber] = {}
         self._msgs: Dict[str, tuple] = {}
         self.pub: Dict[str, Dict[str, rospy.Publisher]] = {}
         for rid in self.service.robots:
@@ -153,8 +154,6 @@ class GlobalPlannerNode:
             rospy.Subscriber(f"{rid}/replan_request", ReplanRequest, self._on_replan, rid, queue_size=2)
             rospy.Subscriber(f"{rid}/local_trajectory", LocalTrajectory, self._on_trajectory, rid,
                              queue_size=1)
-            if rid in self._start:
-                rospy.Subscriber(f"{rid}/odom", Odometry, self._on_odom, rid, queue_size=1)
         self.service.start()
         self.service.plan_all()
         rospy.Timer(rospy.Duration(1.0 / float(rospy.get_param("~neighbour_rate", 10.0))),
@@ -261,13 +260,28 @@ class GlobalPlannerNode:
             self.pub[rid]["neighbours"].publish(msg)
         self._publish_unresponsive(stamp)
 
+    def _follow_odometry(self, robots) -> None:
+        """Subscribe to the odometry of exactly ``robots`` (those whose state went silent).
+
+        Odometry is only needed where a robot's own state no longer tells its pose, and a
+        fleet's odometry at 50 Hz each was much of this node's CPU.
+        """
+        for rid in set(self._odom_subs) - set(robots):
+            self._odom_subs.pop(rid).unregister()
+            self.tracker.forget_odometry(rid)
+        for rid in set(robots) - set(self._odom_subs):
+            if rid in self._start:
+                self._odom_subs[rid] = rospy.Subscriber(f"{rid}/odom", Odometry, self._on_odom, rid, queue_size=1)
+
     def _publish_unresponsive(self, stamp: rospy.Time) -> None:
         """Robots whose ``state`` went stale, as still discs where their odometry says they are;
         then every robot that will not move goes to the service as a blocker."""
         out = MovingObstacleArray()
         out.header.stamp, out.header.frame_id = stamp, self.frame_id
         now = rospy.get_time()
-        for b in self.tracker.unresponsive(now):
+        gone = self.tracker.unresponsive(now)
+        self._follow_odometry({b.robot for b in gone})
+        for b in gone:
             points = [TrajectoryPoint(t=t, x=b.xy[0], y=b.xy[1]) for t in (0.0, 1.0)]
             out.obstacles.append(MovingObstacle(id=b.robot, radius=float(self.robot_radius), points=points))
         self.pub_unresponsive.publish(out)

@@ -149,3 +149,12 @@ def test_paths_through_a_blocker_are_replanned_once_it_has_held(fleet):
     assert fleet.set_blockers([c], now_s=23.1) == ["a"]  # held 3 s (replan.blocked_after_s)
     assert fleet.set_blockers([c], now_s=23.2) == []  # once
     assert fleet.wait_idle() and _gap(fleet.path("a")) >= 0.7
+
+
+def test_tracker_forgotten_odometry_falls_back_to_the_last_state():
+    t = BlockerTracker(state_timeout_s=0.5, blocked_after_s=3.0)
+    t.observe_state("a", (1.0, 1.0), "moving", 0.0)
+    t.observe_odometry("a", (1.2, 1.0))
+    assert [b.xy for b in t.unresponsive(1.0)] == [(1.2, 1.0)]
+    t.forget_odometry("a")  # its state came back, then went silent again before new odometry
+    assert [b.xy for b in t.unresponsive(1.0)] == [(1.0, 1.0)]
