@@ -22,7 +22,7 @@ Priority beyond the paper: a neighbour that is not on a solved plan (its state i
 Publishes: ``local_trajectory`` (LocalTrajectory, 20 Hz, with the solve's figures: status,
     solver, NLP wall and CPU time, and the period's: ``cycle_time`` from the period's
     scheduled start to publication, ``missed_periods`` without a solve; see PeriodClock),
-    ``state`` (RobotState, 20 Hz),
+    ``state`` (RobotState, 20 Hz, and at least every 0.1 s while a solve runs long),
     ``replan_request`` (ReplanRequest, when the trigger rises), ``wheel_cmd``
     (WheelCommand, 200 Hz). A bad configuration ends the node with a fatal log and
     exit status 1; a bad input message is logged (throttled) and the robot stops.
@@ -91,6 +91,8 @@ class PeriodClock:
 class LocalPlannerNode:
     """Wiring of one robot's LocalPlanner (see module doc)."""
 
+    HEARTBEAT_S = 0.1  # a state at least this often, solved or not [s]
+
     def __init__(self, config: LocalPlannerConfig) -> None:
         self.config = config
         self.robot_id = str(rospy.get_param("~robot_id", rospy.get_namespace().strip("/").split("/")[-1] or "robot"))
@@ -116,6 +118,8 @@ class LocalPlannerNode:
         self.stopped_reason = ""
         self.map_pending = ""  # why there is no planner for the received map yet ('' = none pending)
         self.replan_sent = (-1, -float("inf"))  # (path revision, time [s]) of the last request
+        self.last_state: Optional[RobotState] = None
+        self.last_state_at = -float("inf")  # time.monotonic() of its publication
         self.clock = PeriodClock(1.0 / config.horizon.solve_hz)
         self.pub_traj = rospy.Publisher("local_trajectory", LocalTrajectory, queue_size=1)
         self.pub_state = rospy.Publisher("state", RobotState, queue_size=1)
@@ -292,10 +296,30 @@ class LocalPlannerNode:
 
     def publish_state(self, state, weight, replan, status, message) -> None:
         msg = RobotState(robot_id=self.robot_id, weight=float(weight), replan=bool(replan),
-                         status=status, message=message, v_right=float(state[2]), v_left=float(state[3]))
+                         status=status, message=message)
+        self._send_state(msg, state)
+
+    def _send_state(self, msg: RobotState, state) -> None:
         msg.header.stamp, msg.header.frame_id = rospy.Time.now(), self.frame_id
         msg.pose = Pose2DMsg(float(state[0]), float(state[1]), float(state[4]))
+        msg.v_right, msg.v_left = float(state[2]), float(state[3])
+        with self.lock:
+            self.last_state, self.last_state_at = msg, time.monotonic()
         self.pub_state.publish(msg)
+
+    def heartbeat(self, _event=None) -> None:
+        """Re-publish the last state at the odometry's pose when no solve has for a while.
+
+        A solve can take several periods on a loaded machine, and a state silent for the
+        global planner's ~state_timeout made this robot "unresponsive" to everyone: its
+        neighbours then took it for a still disc and ignored the trajectory it drove.
+        """
+        with self.lock:
+            last, at, state = self.last_state, self.last_state_at, self.state
+        if last is not None and state is not None and time.monotonic() - at > self.HEARTBEAT_S:
+            msg = RobotState(robot_id=last.robot_id, weight=last.weight, replan=last.replan,
+                             status=last.status, message=last.message)
+            self._send_state(msg, state)
 
     def request_replan(self, state, blocking) -> None:
         msg = ReplanRequest(robot_id=self.robot_id, blocking_robots=list(blocking),
@@ -328,5 +352,6 @@ def main() -> None:
     horizon = config.horizon
     rospy.Timer(rospy.Duration(1.0 / horizon.solve_hz), node.solve)
     rospy.Timer(rospy.Duration(1.0 / horizon.control_hz), node.command)
+    rospy.Timer(rospy.Duration(node.HEARTBEAT_S), node.heartbeat)
     rospy.on_shutdown(lambda: node.pub_cmd.publish(WheelCommand()))
     rospy.spin()
