@@ -10,7 +10,7 @@ Parameters:
     ~rebroadcast_rate (float, 1.0 Hz): how often every path is published again.
     ~neighbour_rate (float, 10.0 Hz): how often the neighbour sets are published.
     ~v_ref (float, 0.5 m/s): speed of the travel-time choice before a robot has moved.
-    ~state_timeout (float, 0.5 s): a robot whose ``state`` is older than this (its
+    ~state_timeout (float, 1.0 s): a robot whose ``state`` is older than this (its
         local planner died) is published on ``unresponsive_robots``.
 Robots that will not move -- unresponsive ones, and robots whose state has been
     STOPPED or FAILED for ``planner/replan/blocked_after_s`` -- are closed discs in
@@ -134,12 +134,13 @@ class GlobalPlannerNode:
                                     config.comm_radius_m, float(rospy.get_param("~v_ref", 0.5)))
         self.radius = config.comm_radius_m
         self.robot_radius = config.robot_radius_m
-        self.state_timeout = float(rospy.get_param("~state_timeout", 0.5))
+        self.state_timeout = float(rospy.get_param("~state_timeout", 1.0))
         self._start = {str(r.id): (float(r.start.x), float(r.start.y), float(r.start.yaw)) for r in robots}
         self.tracker = BlockerTracker(self.state_timeout, config.replan.blocked_after_s)
         self.pub_unresponsive = rospy.Publisher("unresponsive_robots", MovingObstacleArray, queue_size=1)
         self._replanned: Dict[str, bool] = {}
         self._odom_subs: Dict[str, rospy.Subscriber] = {}
+        self._silent_at: Dict[str, float] = {}  # rid -> when its state was last found silent [s]
         self._msgs: Dict[str, tuple] = {}
         self.pub: Dict[str, Dict[str, rospy.Publisher]] = {}
         for rid in self.service.robots:
@@ -260,13 +261,18 @@ class GlobalPlannerNode:
             self.pub[rid]["neighbours"].publish(msg)
         self._publish_unresponsive(stamp)
 
-    def _follow_odometry(self, robots) -> None:
-        """Subscribe to the odometry of exactly ``robots`` (those whose state went silent).
+    _ODOM_HOLD_S = 10.0  # odometry followed this long after a robot's state was last silent [s]
+
+    def _follow_odometry(self, robots, now: float) -> None:
+        """Follow the odometry of ``robots`` (those whose state is silent) and of robots silent
+        within ``_ODOM_HOLD_S``.
 
         Odometry is only needed where a robot's own state no longer tells its pose, and a
-        fleet's odometry at 50 Hz each was much of this node's CPU.
+        fleet's odometry at 50 Hz each was much of this node's CPU; the hold keeps a robot
+        whose state comes and goes (a loaded machine) from re-subscribing every time.
         """
-        for rid in set(self._odom_subs) - set(robots):
+        self._silent_at.update((rid, now) for rid in robots)
+        for rid in [r for r in self._odom_subs if now - self._silent_at.get(r, now) > self._ODOM_HOLD_S]:
             self._odom_subs.pop(rid).unregister()
             self.tracker.forget_odometry(rid)
         for rid in set(robots) - set(self._odom_subs):
@@ -280,7 +286,7 @@ class GlobalPlannerNode:
         out.header.stamp, out.header.frame_id = stamp, self.frame_id
         now = rospy.get_time()
         gone = self.tracker.unresponsive(now)
-        self._follow_odometry({b.robot for b in gone})
+        self._follow_odometry({b.robot for b in gone}, now)
         for b in gone:
             points = [TrajectoryPoint(t=t, x=b.xy[0], y=b.xy[1]) for t in (0.0, 1.0)]
             out.obstacles.append(MovingObstacle(id=b.robot, radius=float(self.robot_radius), points=points))
