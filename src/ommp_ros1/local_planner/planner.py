@@ -257,15 +257,17 @@ class LocalPlanner:
         or comes after the time limit is not driven.
         """
         cfg = self.config
-        names = [cfg.solver.name] + ([cfg.solver.fallback] if cfg.solver.fallback else [])
+        factors = cfg.barrier.relaxed_d0_factors if np.any(data.hard[:count]) else ()
+        # The fallback solver (uncompiled, ~10x slower) only where no relaxed NLP follows: before
+        # them it took a failing step past the time limit, so the evasive plan came too late.
+        names = [cfg.solver.name] + ([cfg.solver.fallback] if cfg.solver.fallback and not factors else [])
         nlps = [self.solver(count, name) for name in dict.fromkeys(names)]  # built before timing
         start, cpu = time.perf_counter(), 0.0
-        factors = cfg.barrier.relaxed_d0_factors if np.any(data.hard[:count]) else ()
         # built only when the one before failed: most solves need none of them
         attempts = itertools.chain([(data, warm_x, warm_u, False)], self._relaxed_attempts(data, factors))
         result, used, relaxed = None, names[0], False
         for attempt, wx, wu, relaxed in attempts:
-            for nlp in nlps[:1] if relaxed else nlps:  # the slow fallback solver only on the real NLP
+            for nlp in nlps[:1] if relaxed else nlps:
                 result, used = nlp.solve(attempt, wx, wu), nlp.solver_name
                 cpu += result.cpu_time_s
                 if result.success and self._violation(attempt, result) <= _TOL:

@@ -159,3 +159,15 @@ def test_a_lower_neighbour_beyond_the_guard_is_ignored(config):
 def test_a_malformed_state0_names_the_obstacle():
     with pytest.raises(InvalidState, match="obstacle low: state0"):
         _lower_ahead(np.array([1.0, np.nan, 0.0, 0.0, 0.0]))
+
+
+def test_with_a_hard_obstacle_the_slow_fallback_solver_is_skipped_for_the_relaxed_retries(config):
+    """The uncompiled fallback solver took a failing step past the time limit before the evasive
+    retries ran (a ROS robot met head-on then braked into a shelf); with hard obstacles the
+    retries are the fallback."""
+    config, path, head_on = _head_on(config)
+    planner = LocalPlanner(config, robot_id="low")
+    asked, solver = [], planner.solver
+    planner.solver = lambda count, name: asked.append(name) or solver(count, name)
+    assert planner.step(0.0, np.zeros(5), path, [head_on]).status == EVADING
+    assert config.solver.fallback and config.solver.fallback not in asked
