@@ -336,17 +336,24 @@ class LocalPlanner:
         return worst
 
     def _intrusion(self, plan: LocalPlan, data: NlpInput, count: int) -> tuple:
-        """(depth [cm], -first interval) of ``plan``'s worst intrusion into a chosen obstacle's d0.
+        """(depth [cm], -first interval) of ``plan``'s worst intrusion into a chosen obstacle's d0
+        or into the map's obstacles.
 
-        Depth counts beyond where the robot is now (a robot already inside d0 is
-        only held to not getting closer); (0, 0) for a plan that keeps clear. As
-        a sort key, smaller is better: shallower, then later (the other robot
-        has longer to react).
+        Depth counts beyond where the robot is now (a robot already inside d0 or
+        touching a wall is only held to not getting deeper); (0, 0) for a plan
+        that keeps clear. As a sort key, smaller is better: shallower, then later
+        (the other robot has longer to react). Without the map's share a robot
+        braking straight on while evading a robot met head-on ran into a shelf.
         """
         p, depth, first = plan.states[:, :2], 0.0, len(plan.times)
+        gaps = []
         for j in range(count):
             rel = p - data.obs[j]
-            gap = min(data.d0[j], float(np.hypot(*rel[0]))) - segment_distance(rel[:-1], rel[1:])
+            gaps.append(min(data.d0[j], float(np.hypot(*rel[0]))) - segment_distance(rel[:-1], rel[1:]))
+        if self.static is not None:
+            walls = self.static.depth(p)
+            gaps.append(walls[1:] - walls[0])
+        for gap in gaps:
             if np.max(gap) > 1e-6:
                 depth, first = max(depth, float(np.max(gap))), min(first, int(np.argmax(gap > 1e-6)))
         return (round(depth * 100.0), -first) if depth > 0 else (0, 0)

@@ -39,6 +39,20 @@ class StaticObstacles:
         self.tree = cKDTree(self.points) if len(self.points) else None
         self.clear_m = (config.model.robot_radius_m + 0.5 * math.sqrt(2.0) * gridmap.resolution
                         + config.static.margin_m)
+        self._touch_m = config.model.robot_radius_m + 0.5 * gridmap.resolution
+
+    def depth(self, points: np.ndarray) -> np.ndarray:
+        """How deep [m] a robot's disc at each of ``points`` (n, 2) reaches into the map's obstacles.
+
+        Measured to the nearest boundary cell's centre less half a cell: exact beside a
+        straight wall level with a row of cells, up to a few millimetres shallow between
+        rows and 0.2 cell at a corner (this scores plans, it does not constrain them; the
+        half-planes do, conservatively).
+        """
+        if self.tree is None:
+            return np.zeros(len(points))
+        dist, _ = self.tree.query(points, k=1, distance_upper_bound=self._touch_m)
+        return np.maximum(self._touch_m - np.minimum(dist, self._touch_m), 0.0)
 
     def half_planes(self, points: np.ndarray) -> np.ndarray:
         """(len(points), S, 3) half-planes (nx, ny, b); unused ones are (0, 0, -1)."""
