@@ -26,10 +26,11 @@
   <arg name="move_base" default="true" doc="serve move_base_msgs/MoveBaseAction on move_base"/>
   <arg name="local_planner" default="true" doc="false: drive wheel_cmd yourself (tests, teleoperation)"/>
   <arg name="output" default="log" doc="screen or log"/>
+  <arg name="planner_prefix" default="" doc="launch-prefix of the local planner (fleet simulations: nice -n 10)"/>
 
   <group ns="$(arg id)">
     <node if="$(arg local_planner)" pkg="ommp_ros1" type="local_planner" name="local_planner"
-          output="$(arg output)">
+          output="$(arg output)" launch-prefix="$(arg planner_prefix)">
       <rosparam command="load" file="$(arg local_planner_config)" ns="local_planner"/>
       <param name="local_planner/model/robot_radius_m" value="$(arg robot_radius)"/>
       <rosparam param="initial_pose" subst_value="true">[$(arg x), $(arg y), $(arg yaw)]</rosparam>

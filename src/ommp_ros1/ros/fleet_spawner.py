@@ -26,6 +26,9 @@ Parameters:
         ~local_planner_config (str): their YAML (default config/local_planner.yaml).
     ~fake_fleet (bool, true): with robot_args sim, all fake bases run in one ``fake_fleet``
         process (half the CPU of a ``fake_base`` node per robot); false: one per robot.
+    ~sim_nice (int, 10): with robot_args sim, the local planners and the bag recorder run at
+        this niceness, so the simulated bases and their drivers (hardware on a real robot) are
+        not starved when the planners overload the machine (0 = as started).
     ~record (str, ""): a bag file to record the fleet's topics to (RECORDED_TOPICS).
 Publishes:
     /diagnostics (diagnostic_msgs/DiagnosticArray): one status per robot, 1 Hz.
@@ -118,7 +121,8 @@ def robot_launch_xml(robot: RobotSpec, namespace: str, launch_file: str,
 
 
 def node_xml(namespace: str, pkg: str, kind: str, name: str, params: Mapping[str, Any],
-             args: str = "", rosparam_files: Mapping[str, str] = (), rosparams: Mapping[str, Any] = ()) -> str:
+             args: str = "", rosparam_files: Mapping[str, str] = (), rosparams: Mapping[str, Any] = (),
+             prefix: str = "") -> str:
     """Launch XML of one node inside ``namespace``, with ``<param>``s, ``<rosparam load>``s and
     inline ``<rosparam>`` values (any YAML-able value)."""
     import yaml
@@ -129,7 +133,7 @@ def node_xml(namespace: str, pkg: str, kind: str, name: str, params: Mapping[str
     inner += [f"    <param name={quoteattr(k)} value={quoteattr(str(v))}/>" for k, v in params.items()]
     return (f"<launch>\n  <group ns={quoteattr(namespace)}>\n"
             f"  <node pkg={quoteattr(pkg)} type={quoteattr(kind)} name={quoteattr(name)} "
-            f"args={quoteattr(args)} output=\"log\">\n" + "\n".join(inner) +
+            f"args={quoteattr(args)} launch-prefix={quoteattr(prefix)} output=\"log\">\n" + "\n".join(inner) +
             "\n  </node>\n  </group>\n</launch>\n")
 
 
@@ -301,7 +305,8 @@ def _fleet_nodes(robots, radius: float, namespace: str, extra: Mapping[str, Any]
     bag = rospy.get_param("~record", "") or ""
     if bag:
         out.append(node_xml(namespace, "rosbag", "record", "record", {},
-                            record_args(bag, [r.id for r in robots], namespace)))
+                            record_args(bag, [r.id for r in robots], namespace),
+                            prefix=str(extra.get("planner_prefix", ""))))
         rospy.loginfo("fleet_spawner: recording the fleet's topics to %s", bag)
     return out
 
@@ -318,6 +323,9 @@ def main() -> None:
     extra = dict(rospy.get_param("~robot_args", {}) or {})
     if extra.get("sim") and rospy.get_param("~fake_fleet", True) and rospy.get_param("~spawn_robots", True):
         extra.setdefault("fake_base", False)  # the fleet's bases in one fake_fleet process
+    nice = int(rospy.get_param("~sim_nice", 10)) if extra.get("sim") else 0
+    if nice:
+        extra.setdefault("planner_prefix", f"nice -n {nice}")
     timeout_s = float(rospy.get_param("~startup_timeout_s", 60.0))
     namespace = rospy.get_namespace()
     ids = [r.id for r in robots]
