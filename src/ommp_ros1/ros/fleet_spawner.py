@@ -90,7 +90,7 @@ def fleet_robots() -> Tuple[List[RobotSpec], float]:
 RECORDED_TOPICS = ("state", "true_pose", "weighted_path", "global_path", "local_trajectory",
                    "planner_status", "replan_request", "neighbours", "goal", "odom")
 # /tf is left out: odom carries the same poses, and a fleet's /tf is much of a bag's size.
-FLEET_TOPICS = ("map", "moving_obstacles", "/diagnostics", "/tf_static")
+FLEET_TOPICS = ("map", "moving_obstacles", "unresponsive_robots", "/diagnostics", "/tf_static")
 
 
 def _first(robots: List[RobotSpec], count, where: str) -> List[RobotSpec]:
