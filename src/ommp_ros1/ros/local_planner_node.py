@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import threading
 import time
+import warnings
 from typing import Dict, Optional
 
 import numpy as np
@@ -52,6 +53,19 @@ from .local_planner_conv import (moving_obstacles, names, neighbour_obstacle, od
 
 
 _GOAL_TOL_M = 0.1  # ARRIVED: this close to the path's end [m], and at rest
+
+
+def _synchronous_publisher(topic: str, kind) -> rospy.Publisher:
+    """A publisher that writes in the caller's thread (rospy's queue_size=None).
+
+    A queued rospy publisher hands every message to a writer thread and then
+    yields the GIL (``time.sleep(0)``); at 200 Hz on a loaded machine that hand-off
+    was a fifth of this node's busy time and delayed the command timer. The wheel
+    commands go to one driver on the same machine, so writing them directly is safe.
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SyntaxWarning)  # rospy's nudge towards queue_size
+        return rospy.Publisher(topic, kind, queue_size=None)
 
 
 class PeriodClock:
@@ -124,7 +138,7 @@ class LocalPlannerNode:
         self.pub_traj = rospy.Publisher("local_trajectory", LocalTrajectory, queue_size=1)
         self.pub_state = rospy.Publisher("state", RobotState, queue_size=1)
         self.pub_replan = rospy.Publisher("replan_request", ReplanRequest, queue_size=1)
-        self.pub_cmd = rospy.Publisher("wheel_cmd", WheelCommand, queue_size=1)
+        self.pub_cmd = _synchronous_publisher("wheel_cmd", WheelCommand)
         rospy.Subscriber("odom", Odometry, self.on_odom, queue_size=1)
         rospy.Subscriber("weighted_path", WeightedPath, self.on_path, queue_size=1)
         rospy.Subscriber("neighbours", NeighbourSet, self.on_neighbours, queue_size=1)
