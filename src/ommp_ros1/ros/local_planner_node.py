@@ -314,6 +314,8 @@ class LocalPlannerNode:
         self._send_state(msg, state)
 
     def _send_state(self, msg: RobotState, state) -> None:
+        with self.lock:  # the newest odometry: a long solve's start pose would be stale by now
+            state = self.state if self.state is not None else state
         msg.header.stamp, msg.header.frame_id = rospy.Time.now(), self.frame_id
         msg.pose = Pose2DMsg(float(state[0]), float(state[1]), float(state[4]))
         msg.v_right, msg.v_left = float(state[2]), float(state[3])
