@@ -166,11 +166,12 @@ def _proc_cpu_s() -> float:
 
 
 def _bases_worker(port: int, broker_pid: int, channels: List[str], window, go, results) -> None:
+    from ..can.broker import client_params
     from ..can.bus import open_bus
     from ..can.config import FakeBaseConfig
     from ..can.fake_base import FakeBase
 
-    buses = [open_bus({"interface": "socketcand", "host": "127.0.0.1", "port": port, "channel": ch})
+    buses = [open_bus(client_params(port, ch))
              for ch in channels]
     bases = [FakeBase(bus, FakeBaseConfig()).start() for bus in buses]
     try:
@@ -214,11 +215,12 @@ def _cpu_of(pid: int) -> float:
 
 def _driver_worker(port: int, channel: str, cmd_rate: float, phase_lock: bool, rt_priority: int,
                    window, go, results) -> None:
+    from ..can.broker import client_params
     from ..can.bus import open_bus
     from ..can.config import DriverConfig
     from ..can.driver import BaseDriver, DriverState
 
-    bus = open_bus({"interface": "socketcand", "host": "127.0.0.1", "port": port, "channel": channel})
+    bus = open_bus(client_params(port, channel))
     driver = BaseDriver(bus, DriverConfig(timing_samples=100000, phase_lock=phase_lock,
                                           tx_realtime_priority=rt_priority)).start()
     try:

@@ -45,6 +45,14 @@ KERNEL_SEND_BUFFER = 64 * 1024
 _MAX_TOKEN = 512
 
 
+def client_params(port: int = DEFAULT_PORT, channel: Optional[str] = None) -> dict:
+    """python-can keywords of a client of the broker on ``port`` (and ``channel``, if given)."""
+    params = {"interface": "socketcand", "host": HOST, "port": int(port)}
+    if channel is not None:
+        params["channel"] = channel
+    return params
+
+
 class _Client(asyncio.Protocol):
     """One TCP connection: handshake, then frames in and out of one channel."""
 
@@ -237,7 +245,7 @@ class BrokerThread:
 
     def bus_params(self, channel: str) -> dict:
         """python-can parameters of a client on ``channel`` of this broker."""
-        return {"interface": "socketcand", "host": HOST, "port": self.port, "channel": channel}
+        return client_params(self.port, channel)
 
     def _run(self, started: threading.Event) -> None:
         asyncio.set_event_loop(self._loop)

@@ -50,6 +50,7 @@ import roslaunch.rlutil
 import rospy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
+from ..can.broker import DEFAULT_PORT, client_params
 from ..errors import OmmpError, ScenarioError
 from ..geometry import Pose2D
 from ..scenario import (RobotSpec, load_named, load_robots, load_scenario, robots_to_yaml,
@@ -280,7 +281,7 @@ def fake_fleet_xml(robots: Sequence[RobotSpec], namespace: str, extra: Mapping[s
     """Launch XML of the ``fake_fleet`` node serving every robot's channel of the loopback bus."""
     entries = [{"id": r.id, "channel": can_channel(namespace, r.id), "x": float(r.start.x),
                 "y": float(r.start.y), "yaw": float(r.start.yaw)} for r in robots]
-    bus = {"interface": "socketcand", "host": "127.0.0.1", "port": int(extra.get("can_port", 29536))}
+    bus = client_params(int(extra.get("can_port", DEFAULT_PORT)))
     return node_xml(namespace, "ommp_ros1", "fake_fleet", "fake_fleet",
                     {"fake_base/model": extra.get("model", "scout_mini")}, rosparam_files={"fake_base": config}, rosparams={"robots": entries, "bus": bus})
 
