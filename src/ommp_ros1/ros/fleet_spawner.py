@@ -286,9 +286,10 @@ def fake_fleet_xml(robots: Sequence[RobotSpec], namespace: str, extra: Mapping[s
                     {"fake_base/model": extra.get("model", "scout_mini")}, rosparam_files={"fake_base": config}, rosparams={"robots": entries, "bus": bus})
 
 
-def _fleet_nodes(robots, radius: float, namespace: str, extra: Mapping[str, Any]) -> List[str]:
-    """The loopback bus, the fleet's fake bases, the global planner and rosbag record, as launch
-    XML, when asked for."""
+def _fleet_nodes(robots, radius: float, namespace: str, extra: Mapping[str, Any],
+                 nice_prefix: str = "") -> List[str]:
+    """The loopback bus, the fleet's fake bases, the global planner and rosbag record (run with
+    ``nice_prefix``), as launch XML, when asked for."""
     out = []
     port = int(rospy.get_param("~can_port", 0))
     if port:  # started first, so the spawner stops it last: drivers shut down on a live bus
@@ -307,7 +308,7 @@ def _fleet_nodes(robots, radius: float, namespace: str, extra: Mapping[str, Any]
     if bag:
         out.append(node_xml(namespace, "rosbag", "record", "record", {},
                             record_args(bag, [r.id for r in robots], namespace),
-                            prefix=str(extra.get("planner_prefix", ""))))
+                            prefix=nice_prefix))
         rospy.loginfo("fleet_spawner: recording the fleet's topics to %s", bag)
     return out
 
@@ -325,8 +326,9 @@ def main() -> None:
     if extra.get("sim") and rospy.get_param("~fake_fleet", True) and rospy.get_param("~spawn_robots", True):
         extra.setdefault("fake_base", False)  # the fleet's bases in one fake_fleet process
     nice = int(rospy.get_param("~sim_nice", 10)) if extra.get("sim") else 0
-    if nice:
-        extra.setdefault("planner_prefix", f"nice -n {nice}")
+    nice_prefix = f"nice -n {nice}" if nice else ""
+    if nice_prefix:
+        extra.setdefault("planner_prefix", nice_prefix)
     timeout_s = float(rospy.get_param("~startup_timeout_s", 60.0))
     namespace = rospy.get_namespace()
     ids = [r.id for r in robots]
@@ -336,7 +338,7 @@ def main() -> None:
                              **extra}) for r in robots]
     if not rospy.get_param("~spawn_robots", True):
         xml = []  # a lab host: each robot runs robot.launch on its own computer
-    xml = _fleet_nodes(robots, radius, namespace, extra) + xml
+    xml = _fleet_nodes(robots, radius, namespace, extra, nice_prefix) + xml
     if rospy.get_param("~precompile", True) and extra.get("local_planner", True):
         config_path = extra.get("local_planner_config") or str(Path(launch_file).parents[1] / "config"
                                                                / "local_planner.yaml")
