@@ -316,10 +316,9 @@ class LocalPlannerNode:
     def _send_state(self, msg: RobotState, state) -> None:
         with self.lock:  # the newest odometry: a long solve's start pose would be stale by now
             state = self.state if self.state is not None else state
-        msg.header.stamp, msg.header.frame_id = rospy.Time.now(), self.frame_id
-        msg.pose = Pose2DMsg(float(state[0]), float(state[1]), float(state[4]))
-        msg.v_right, msg.v_left = float(state[2]), float(state[3])
-        with self.lock:
+            msg.header.stamp, msg.header.frame_id = rospy.Time.now(), self.frame_id
+            msg.pose = Pose2DMsg(float(state[0]), float(state[1]), float(state[4]))
+            msg.v_right, msg.v_left = float(state[2]), float(state[3])
             self.last_state, self.last_state_at = msg, time.monotonic()
         self.pub_state.publish(msg)
 
