@@ -78,6 +78,24 @@ def median(values: Sequence[Optional[float]]) -> Optional[float]:
     return round(statistics.median(known), 4) if known else None
 
 
+def over_seeds(runs: List[Dict[str, Any]]) -> Dict[str, Any]:
+    """Rates and medians over runs of one case with different seeds (each a dict with at least
+    arrived, robots, deadlock, collisions, obstacle_contacts, makespan_s, wall_s); the runs are kept
+    under "seeds". Medians of figures a run may lack (makespan: not all arrived) are over the runs
+    that have them."""
+    n = len(runs)
+    robots = sum(r["robots"] for r in runs)
+    return {"runs": n,
+            "arrival_rate": round(sum(r["arrived"] for r in runs) / robots, 4),
+            "complete_rate": round(sum(r["arrived"] == r["robots"] for r in runs) / n, 4),
+            "deadlock_rate": round(sum(r["deadlock"] is not None for r in runs) / n, 4),
+            "collision_runs": sum(r["collisions"] > 0 for r in runs),
+            "contact_runs": sum(r["obstacle_contacts"] > 0 for r in runs),
+            "median_makespan_s": median([r["makespan_s"] for r in runs]),
+            "median_wall_s": median([r["wall_s"] for r in runs]),
+            "seeds": runs}
+
+
 def ratio(a: Optional[float], b: Optional[float]) -> Optional[float]:
     """a / b, or None when either is unknown or b is 0."""
     if a is None or b is None or b == 0:

@@ -29,7 +29,7 @@ from typing import Any, Dict, List, Optional
 from .. import scenario as scenarios
 from ..sim.config import SimConfig
 from ..sim.run import perturbed, shipped_configs
-from ._simruns import median, quiet, run_case, table, with_config, write_json
+from ._simruns import over_seeds, quiet, run_case, table, with_config, write_json
 
 HELP = "deadlock families (circle swap, single lane, junction) over seeds: arrival and deadlock rates"
 
@@ -75,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
                 runs.append(_one(family, seed, config, planners))
                 print(f"{family} {rule} seed {seed}: {runs[-1]['arrived']}/{runs[-1]['robots']} arrived, "
                       f"{runs[-1]['stop_reason']}, wall {runs[-1]['wall_s']:.0f} s", flush=True)
-                doc["families"].setdefault(family, {})[rule] = _rates(runs)
+                doc["families"].setdefault(family, {})[rule] = over_seeds(runs)
                 if args.merge and args.json:
                     _merge(args.json, family, rule, doc["families"][family][rule])
                 else:
@@ -127,17 +127,3 @@ def _one(family: str, seed: int, config: SimConfig, planners) -> Dict[str, Any]:
             "deadlock": figures["deadlock"], "stop_reason": figures["stop_reason"],
             "wall_s": figures["wall_s"], "min_separation_m": figures["min_separation_m"],
             "obstacle_contacts": figures["obstacle_contacts"]}
-
-
-def _rates(runs: List[Dict[str, Any]]) -> Dict[str, Any]:
-    n = len(runs)
-    robots = sum(r["robots"] for r in runs)
-    return {"runs": n,
-            "arrival_rate": round(sum(r["arrived"] for r in runs) / robots, 4),
-            "complete_rate": round(sum(r["arrived"] == r["robots"] for r in runs) / n, 4),
-            "deadlock_rate": round(sum(r["deadlock"] is not None for r in runs) / n, 4),
-            "collision_runs": sum(r["collisions"] > 0 for r in runs),
-            "contact_runs": sum(r["obstacle_contacts"] > 0 for r in runs),
-            "median_makespan_s": median([r["makespan_s"] for r in runs]),
-            "median_wall_s": median([r["wall_s"] for r in runs]),
-            "seeds": runs}
