@@ -105,6 +105,9 @@ class BarrierConfig:
     # by these factors in turn (largest first), and the first evasive plan is driven if
     # it intrudes less than the previous plan's tail and braking (() = off).
     relaxed_d0_factors: Tuple[float, ...] = (0.5, 0.0)
+    # Beyond the paper: a robot that braked goes on braking while a higher neighbour within
+    # guard_radius_m brakes and moves (LocalPlanner._release_held); False = off.
+    hold_braking: bool = True
     max_obstacles: int = 10  # K: slots in the NLP (nearest ones are kept)
     slot_buckets: Tuple[int, ...] = (0, 2, 5, 10)  # one solver per bucket, smallest that fits
 

@@ -32,7 +32,7 @@ from .controller import braking_plan, fallback_plan
 from .cylinders import resample, segment_distance
 from .model import NX, discrete_dynamics
 from .nlp import LocalNlp, NlpInput, NlpResult, empty_input
-from .plan import EVADING, FALLBACK, SOLVED, LocalPlan
+from .plan import BRAKING, EVADING, FALLBACK, SOLVED, LocalPlan
 from .priority import PriorityMemory, TrajectoryObstacle
 from .reference import ReferencePath
 from .static import StaticObstacles
@@ -41,6 +41,7 @@ from .trigger import ReplanTrigger
 LOG = logging.getLogger(__name__)
 _TOL = 1e-3  # accepted constraint violation of a returned solution [m]
 _LINE_TOL = 0.02  # the goal line lies this far past the path's end [m]
+_AT_REST_MPS = 0.05  # a neighbour slower than this is at rest (it holds nobody in braking) [m/s]
 
 
 class LocalPlanner:
@@ -97,6 +98,11 @@ class LocalPlanner:
         data, warm_x, warm_u = self._input(now, state, reference, chosen)
         result, name, relaxed = self._solve(data, warm_x, warm_u, len(chosen))
         plan = self._accept(now, state, data, chosen, result, name, weight, relaxed)
+        holder = self._release_held(now, state, weight, neighbours) if plan.status != BRAKING else None
+        if holder is not None:
+            plan = replace(braking_plan(now, state, self.config, f"keeps braking until {holder} (higher, braking) "
+                                                                 f"is back on a plan"),
+                           solve_time_s=plan.solve_time_s, solver=plan.solver, weight=weight, extra=plan.extra)
         higher = [o.path_xy for o in chosen if o.path_xy is not None]
         d0 = 2 * self.config.model.robot_radius_m + self.config.barrier.margin_m
         replan = self.trigger.update(now, weight, plan.states[:, :2], higher, d0)
@@ -106,6 +112,27 @@ class LocalPlanner:
         if plan.status == SOLVED:
             self.last_solved = plan
         return plan
+
+    def _release_held(self, now, state, weight, neighbours) -> Optional[str]:
+        """The id of a neighbour that holds this robot in braking, or None.
+
+        A robot that braked last period (its NLP was infeasible) leaves braking
+        only after every higher-priority neighbour (by weight) within the guard
+        radius that is itself braking and still moving has left it: two robots
+        that leave braking in the same period each count on the other to go on
+        braking (circle_swap collided so). The top robot of such a cluster is
+        never held, so the order always ends; a neighbour at rest is not braking
+        any more and holds nobody.
+        """
+        bar = self.config.barrier
+        if not bar.hold_braking or self.previous is None or self.previous.status != BRAKING:
+            return None
+        for o in neighbours:
+            if o.committed or o.state0 is None or abs(0.5 * (o.state0[2] + o.state0[3])) <= _AT_REST_MPS:
+                continue
+            if self.priority.outranks(o.id, o.weight, weight) and self._distance(o, now, state) <= bar.guard_radius_m:
+                return o.id
+        return None
 
     # ---- inputs -------------------------------------------------------------------
     def _check_state(self, state) -> np.ndarray:
