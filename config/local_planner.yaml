@@ -35,6 +35,7 @@ barrier:
   priority_hysteresis_m: 1.0
   off_plan_outranks: true  # beyond the paper (fleet safety): false restores the paper's rule
   guard_radius_m: 3.5  # beyond the paper: keep clear of lower neighbours' braking this close [m] (0 = off)
+  guard_higher: false  # beyond the paper, opt-in: also of where a higher robot this one follows would stop
   relaxed_d0_factors: [0.5, 0.0]  # beyond the paper: a failed solve is retried with d0 scaled by these ([] = off)
   hold_braking: true  # beyond the paper: a braking robot waits for braking higher neighbours to leave braking first
   off_plan_hold_s: 1.5  # beyond the paper: a neighbour seen off a solved plan outranks everyone this long [s]

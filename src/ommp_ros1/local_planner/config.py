@@ -101,6 +101,10 @@ class BarrierConfig:
     # closer than this [m] (0 = the paper's rule: ignore them). Two braking distances at 2 m/s
     # (2 x 1.33 m) plus the discs and a margin.
     guard_radius_m: float = 3.5
+    # Beyond the paper, opt-in: the guard also keeps clear of where a higher neighbour this
+    # robot follows (ahead, same way) would stop, so it keeps room to brake behind it.
+    # Fewer collisions at 16 robots, slower and more wall contacts at 8 (README, Fleet safety).
+    guard_higher: bool = False
     # Beyond the paper: when the NLP fails, it is solved again with every hard d0 scaled
     # by these factors in turn (largest first), and the first evasive plan is driven if
     # it intrudes less than the previous plan's tail and braking (() = off).

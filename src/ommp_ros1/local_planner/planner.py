@@ -156,11 +156,24 @@ class LocalPlanner:
                 | self.priority.outranks(o.id, o.weight, weight)
             (keep if higher else lower).append(o)
         keep += list(obstacles)
-        keep += [self._stopping(o) for o in lower if o.state0 is not None
+        # and of where a higher robot that it follows would stop (room to brake behind it)
+        followed = [o for o in keep if bar.guard_higher and o.state0 is not None and self._follows(state, o.state0)]
+        keep += [self._stopping(o) for o in lower + followed if o.state0 is not None
                  and self._distance(o, now, state) <= bar.guard_radius_m]
         now_dist = [self._distance(o, now, state) for o in keep]
         ranked = sorted((d, i) for i, d in enumerate(now_dist) if d <= bar.radius_m + 1e-9)
         return [keep[i] for _, i in ranked[: bar.max_obstacles]]
+
+    @staticmethod
+    def _follows(state: np.ndarray, other: np.ndarray) -> bool:
+        """True if ``other`` (a state) lies ahead of ``state`` (within 45 degrees) and drives the same way."""
+        rel = other[:2] - state[:2]
+        d = float(np.hypot(*rel))
+        if d < 1e-9 or 0.5 * (other[2] + other[3]) <= 0.0:
+            return False
+        mine = np.array([np.cos(state[4]), np.sin(state[4])])
+        theirs = np.array([np.cos(other[4]), np.sin(other[4])])
+        return float(mine @ rel) / d > np.cos(np.pi / 4) and float(mine @ theirs) > np.cos(np.pi / 4)
 
     @staticmethod
     def _distance(o: TrajectoryObstacle, now: float, state: np.ndarray) -> float:
