@@ -100,7 +100,7 @@ class LocalPlanner:
         plan = self._accept(now, state, data, chosen, result, name, weight, relaxed)
         holder = self._release_held(now, state, weight, neighbours) if plan.status != BRAKING else None
         if holder is not None:
-            plan = replace(braking_plan(now, state, self.config, f"keeps braking until {holder} (higher, braking) "
+            plan = replace(braking_plan(now, state, self.config, f"keeps braking until {holder} (higher, off its plan) "
                                                                  f"is back on a plan"),
                            solve_time_s=plan.solve_time_s, solver=plan.solver, weight=weight, extra=plan.extra)
         higher = [o.path_xy for o in chosen if o.path_xy is not None]
@@ -118,9 +118,10 @@ class LocalPlanner:
 
         A robot that braked last period (its NLP was infeasible) leaves braking
         only after every higher-priority neighbour (by weight) within the guard
-        radius that is itself braking and still moving has left it: two robots
-        that leave braking in the same period each count on the other to go on
-        braking (circle_swap collided so). The top robot of such a cluster is
+        radius that is itself off its plan (braking, on a tail or evading) and
+        still moving is back on a solved plan: two robots that leave braking in
+        the same period each count on the other to go on braking (circle_swap
+        collided so). The top robot of such a cluster is
         never held, so the order always ends; a neighbour at rest is not braking
         any more and holds nobody.
         """
@@ -156,7 +157,8 @@ class LocalPlanner:
                 | self.priority.outranks(o.id, o.weight, weight)
             (keep if higher else lower).append(o)
         keep += list(obstacles)
-        # and of where a higher robot that it follows would stop (room to brake behind it)
+        # and, opt-in, of where a robot it follows that outranks it (by weight or being off
+        # its plan) would stop: room to brake behind it
         followed = [o for o in keep if bar.guard_higher and o.state0 is not None and self._follows(state, o.state0)]
         keep += [self._stopping(o) for o in lower + followed if o.state0 is not None
                  and self._distance(o, now, state) <= bar.guard_radius_m]
