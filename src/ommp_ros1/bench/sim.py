@@ -89,6 +89,7 @@ def run(args: argparse.Namespace) -> int:
     from ..sim.run import shipped_configs
     planners = shipped_configs()  # once: every case of this run uses the same parameters
     base = with_config(SimConfig(), max_time_s=args.max_time, workers=args.workers)
+    columns = COLUMNS if args.seeds == 1 else SEED_COLUMNS
     doc: Dict[str, Any] = {"cases": {}}
     rows = []
     for case in args.cases:
@@ -103,12 +104,12 @@ def run(args: argparse.Namespace) -> int:
             else:
                 entry[priority] = _seeded(case, scenario, priority, config, planners, args)
                 rows.append(_seed_row(case, priority, entry[priority]))
-            print(table([rows[-1]], COLUMNS if args.seeds == 1 else SEED_COLUMNS), flush=True)
+            print(table([rows[-1]], columns), flush=True)
         _ratios(entry, args.seeds > 1)
         doc["cases"][case] = entry
         write_json(args.json, doc)  # after every case, so a long run keeps what it measured
     print()
-    print(table(rows, COLUMNS if args.seeds == 1 else SEED_COLUMNS))
+    print(table(rows, columns))
     for case, entry in doc["cases"].items():
         if "ratio_remaining_over_id" not in entry:
             continue
@@ -131,7 +132,7 @@ def _seeded(case: str, scenario: scenarios.Scenario, priority: str, config: SimC
               f"{figures['obstacle_contacts']} wall contacts, {figures['stop_reason']}, "
               f"makespan {figures['makespan_over_bound']} x bound", flush=True)
     entry = over_seeds(runs)
-    for key in ("makespan_over_bound", "sum_over_bounds", "wall_over_simulated", "makespan_s", "sum_of_arrival_s"):
+    for key in ("makespan_over_bound", "sum_over_bounds", "wall_over_simulated", "sum_of_arrival_s"):
         entry[f"median_{key}"] = median([r[key] for r in runs])
     return entry
 
