@@ -65,7 +65,9 @@ class LocalPlanner:
         self.last_solved: Optional[LocalPlan] = None  # fallbacks derive from it, so they never compound
         self._solvers: Dict[tuple, LocalNlp] = {}
         self._line: Optional[tuple] = None  # (reference, b) of the last goal line
-        self._rollout = discrete_dynamics(config.model, config.horizon.step_s).map(1)
+        # the whole warm-start roll-out in one call (one call per step cost more than the step)
+        self._rollout = discrete_dynamics(config.model, config.horizon.step_s).mapaccum(
+            config.horizon.matching_points)
 
     # ---- public -------------------------------------------------------------------
     def solver(self, slots: int, name: str) -> LocalNlp:
@@ -281,14 +283,10 @@ class LocalPlanner:
         n = self.config.horizon.matching_points
         prev = self.previous
         if prev is not None and prev.times[0] <= now <= prev.end_time:
-            u = np.array([prev.controls[min(np.searchsorted(prev.times, t, "right") - 1, n - 1)]
-                          for t in times[:-1]])
+            u = prev.controls[np.minimum(np.searchsorted(prev.times, times[:-1], "right") - 1, n - 1)]
         else:
             u = np.zeros((n, 2))
-        x = np.zeros((n + 1, NX))
-        x[0] = state
-        for k in range(n):
-            x[k + 1] = np.asarray(self._rollout(x[k], u[k])).ravel()
+        x = np.vstack([state, np.asarray(self._rollout(state, u.T)).T])
         return x, u
 
     # ---- solving ------------------------------------------------------------------

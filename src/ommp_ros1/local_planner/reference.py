@@ -8,9 +8,11 @@ A :class:`ReferencePath` is the part of a global path the local planner uses:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Optional, Tuple
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from ..errors import InvalidState
 
@@ -54,25 +56,38 @@ class ReferencePath:
     def end(self) -> np.ndarray:
         return self.xy[-1]
 
+    @cached_property
+    def _segments(self) -> tuple:
+        """(start points, vectors, squared lengths, k-d tree of the points, half the longest segment)."""
+        a, d = self.xy[:-1], np.diff(self.xy, axis=0)
+        lengths2 = np.sum(d * d, axis=1)
+        return a, d, np.maximum(lengths2, 1e-12), cKDTree(self.xy), 0.5 * float(np.sqrt(np.max(lengths2)))
+
     def project(self, points: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Nearest points on the polyline to ``points`` (m, 2).
 
         Returns (s (m,), foot (m, 2), unit tangent (m, 2)). For a one-point path
-        the tangent is (1, 0) and s is s[0].
+        the tangent is (1, 0) and s is s[0]. Only segments that can be nearest are
+        measured: the nearest segment is no farther than the nearest vertex (dv),
+        so one of its ends lies within dv + half the longest segment; the answer
+        is the brute-force one (ties too), at a fraction of the cost on a long path.
         """
         pts = np.atleast_2d(np.asarray(points, dtype=float))
         if len(self.xy) == 1:
             m = len(pts)
             return np.full(m, self.s[0]), np.repeat(self.xy, m, 0), np.tile([1.0, 0.0], (m, 1))
-        a, d = self.xy[:-1], np.diff(self.xy, axis=0)
-        dd = np.maximum(np.sum(d * d, axis=1), 1e-12)
+        a, d, dd, tree, half = self._segments
+        vertex_dist, _ = tree.query(pts)
+        near = np.unique(np.concatenate(tree.query_ball_point(pts, vertex_dist + half + 1e-9)).astype(int))
+        seg = np.unique(np.clip(np.concatenate([near - 1, near]), 0, len(a) - 1))
+        a, d, dd = a[seg], d[seg], dd[seg]
         rel = pts[:, None, :] - a[None]
         tau = np.clip(np.sum(rel * d[None], axis=2) / dd[None], 0.0, 1.0)
         foot = a[None] + tau[..., None] * d[None]
         best = np.argmin(np.sum((pts[:, None, :] - foot) ** 2, axis=2), axis=1)
         rows = np.arange(len(pts))
-        seg_len = self.s[1:] - self.s[:-1]
-        s = self.s[best] + tau[rows, best] * seg_len[best]
+        index = seg[best]
+        s = self.s[index] + tau[rows, best] * (self.s[index + 1] - self.s[index])
         tangent = d[best] / np.sqrt(dd[best])[:, None]
         return s, foot[rows, best], tangent
 

@@ -55,30 +55,30 @@ class StaticObstacles:
         return np.maximum(self._touch_m - np.minimum(dist, self._touch_m), 0.0)
 
     def half_planes(self, points: np.ndarray) -> np.ndarray:
-        """(len(points), S, 3) half-planes (nx, ny, b); unused ones are (0, 0, -1)."""
-        out = np.zeros((len(points), self.sectors, 3))
+        """(len(points), S, 3) half-planes (nx, ny, b); unused ones are (0, 0, -1).
+
+        Each sector's plane comes from its nearest cell: the k-d tree returns the
+        cells nearest first, so that is the first one of the sector along k (all
+        points and sectors at once: a loop per point cost a millisecond a solve).
+        """
+        m, sectors = len(points), self.sectors
+        out = np.zeros((m, sectors, 3))
         out[..., 2] = -1.0
-        if self.tree is None:
+        if self.tree is None or m == 0:
             return out
         k = min(_QUERY, len(self.points))
         dist, idx = self.tree.query(points, k=k, distance_upper_bound=self.config.static.search_radius_m)
-        dist, idx = np.reshape(dist, (len(points), k)), np.reshape(idx, (len(points), k))
-        for i, p in enumerate(points):
-            self._fill(out[i], p, dist[i], idx[i])
-        return out
-
-    def _fill(self, row: np.ndarray, p: np.ndarray, dist: np.ndarray, idx: np.ndarray) -> None:
+        dist, idx = np.reshape(dist, (m, k)), np.reshape(idx, (m, k))
         ok = np.isfinite(dist) & (dist > 1e-9)
-        if not np.any(ok):
-            return
-        obs = self.points[idx[ok]]
-        away = p - obs
-        angle = np.arctan2(-away[:, 1], -away[:, 0])  # direction from p to the cell
-        sector = ((angle + math.pi) / (2 * math.pi) * self.sectors).astype(int) % self.sectors
-        seen = np.zeros(self.sectors, dtype=bool)
-        for j in np.argsort(dist[ok]):  # nearest first
-            if seen[sector[j]]:
-                continue
-            seen[sector[j]] = True
-            n = away[j] / np.linalg.norm(away[j])
-            row[sector[j]] = (n[0], n[1], float(n @ obs[j]) + self.clear_m)
+        obs = self.points[np.where(ok, idx, 0)]  # (m, k, 2); missing neighbours masked by ok
+        away = np.asarray(points, dtype=float)[:, None, :] - obs
+        angle = np.arctan2(-away[..., 1], -away[..., 0])  # direction from the point to the cell
+        sector = ((angle + math.pi) / (2 * math.pi) * sectors).astype(int) % sectors
+        hit = ok[:, None, :] & (sector[:, None, :] == np.arange(sectors)[None, :, None])  # (m, S, k)
+        first = np.argmax(hit, axis=2)
+        found = np.take_along_axis(hit, first[..., None], axis=2)[..., 0]
+        rows = np.arange(m)[:, None]
+        a, o = away[rows, first][found], obs[rows, first][found]
+        n = a / np.linalg.norm(a, axis=1, keepdims=True)
+        out[found] = np.column_stack([n, np.sum(n * o, axis=1) + self.clear_m])
+        return out

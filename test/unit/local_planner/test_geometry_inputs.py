@@ -20,6 +20,40 @@ def test_projection_and_remaining_length():
     np.testing.assert_allclose(ref.point_at(100.0), [4, 3])
 
 
+def _nearest_by_brute_force(xy: np.ndarray, s_at: np.ndarray, p: np.ndarray) -> tuple:
+    """(s, foot) of the nearest point to ``p`` over every segment: the oracle of ``project``."""
+    best = (np.inf, None, None)
+    for i in range(len(xy) - 1):
+        d = xy[i + 1] - xy[i]
+        tau = float(np.clip((p - xy[i]) @ d / max(d @ d, 1e-12), 0.0, 1.0))
+        foot = xy[i] + tau * d
+        dist = float(np.hypot(*(p - foot)))
+        if dist < best[0] - 1e-12:
+            best = (dist, s_at[i] + tau * (s_at[i + 1] - s_at[i]), foot)
+    return best[1], best[2]
+
+
+@pytest.mark.parametrize("xy", [
+    np.column_stack([np.linspace(0, 20, 400), 3 * np.sin(np.linspace(0, 9, 400))]),  # dense, like a fitted path
+    np.array([[0.0, 0.0], [20.0, 0.0], [20.0, 3.0], [10.0, 3.0]]),  # a long segment whose ends are far
+    np.column_stack([5 * np.cos(np.linspace(0, np.pi, 200)), 0.4 * np.sin(np.linspace(0, np.pi, 200))]),  # U-turn
+    np.array([[0.0, 0.0], [0.0, 0.0], [3.0, 3.0], [3.0, 3.0], [6.0, 0.0]]),  # repeated points
+], ids=["dense", "hairpin", "u-turn", "repeated"])
+def test_projection_is_the_nearest_point_of_every_segment(xy):
+    """``project`` measures only the segments that can be nearest; it must agree with all of them."""
+    ref = ReferencePath.from_arrays(xy)
+    rng = np.random.default_rng(3)
+    points = rng.uniform(xy.min(axis=0) - 2.0, xy.max(axis=0) + 2.0, size=(60, 2))
+    together = ref.project(points)
+    for k, p in enumerate(points):
+        s_ref, foot_ref = _nearest_by_brute_force(ref.xy, ref.s, p)
+        alone = ref.project(p)
+        for s, foot in ((together[0][k], together[1][k]), (alone[0][0], alone[1][0])):
+            assert np.hypot(*(p - foot)) == pytest.approx(np.hypot(*(p - foot_ref)), abs=1e-9)
+            if np.allclose(foot, foot_ref, atol=1e-9):  # equidistant feet (the U-turn's axis) may differ
+                assert s == pytest.approx(s_ref, abs=1e-9)
+
+
 def test_reference_rejects_decreasing_s():
     with pytest.raises(InvalidState, match="path r3: s must be"):
         ReferencePath.from_arrays([[0, 0], [1, 0]], [1.0, 0.0], what="path r3")
@@ -40,6 +74,30 @@ def test_half_planes_keep_the_disc_off_every_cell(config):
     for q in p[0] + rng.uniform(-0.4, 0.4, size=(2000, 2)):
         if np.all(active[:, :2] @ q >= active[:, 2]):
             assert grid.clearance_at(q[0], q[1], 1.0) >= config.model.robot_radius_m - 1e-9
+
+
+def test_each_sectors_half_plane_comes_from_its_nearest_cell(config):
+    """Vectorised over points and sectors, the planes are still those of each sector's nearest cell."""
+    rng = np.random.default_rng(5)
+    data = (rng.uniform(size=(60, 60)) < 0.08).astype(np.int8) * 100
+    grid = GridMap(data, 0.1)
+    static = StaticObstacles(grid, config)
+    points = rng.uniform(0.3, 5.7, size=(25, 2))
+    planes = static.half_planes(points)
+    sectors, reach = config.static.sectors, config.static.search_radius_m
+    for p, rows in zip(points, planes):
+        near = static.points[np.hypot(*(static.points - p).T) <= reach]
+        away = p - near
+        dist = np.hypot(*away.T)
+        sector = ((np.arctan2(-away[:, 1], -away[:, 0]) + np.pi) / (2 * np.pi) * sectors).astype(int) % sectors
+        for k in range(sectors):
+            mine = (sector == k) & (dist > 1e-9)
+            if not np.any(mine):
+                assert tuple(rows[k]) == (0.0, 0.0, -1.0)
+                continue
+            # the plane's offset from p is that of the nearest cell (ties may pick either cell)
+            gap = rows[k, 2] - rows[k, :2] @ p
+            assert gap == pytest.approx(static.clear_m - float(np.min(dist[mine])), abs=1e-9)
 
 
 def test_half_planes_are_unused_in_open_space(config):
