@@ -63,6 +63,7 @@ class LocalPlanner:
                                        config.barrier.off_plan_hold_s)
         self.previous: Optional[LocalPlan] = None
         self.last_solved: Optional[LocalPlan] = None  # fallbacks derive from it, so they never compound
+        self._late: Optional[LocalPlan] = None  # the last solve's answer if it converged too late
         self._solvers: Dict[tuple, LocalNlp] = {}
         self._line: Optional[tuple] = None  # (reference, b) of the last goal line
         # the whole warm-start roll-out in one call (one call per step cost more than the step)
@@ -100,6 +101,7 @@ class LocalPlanner:
         data, warm_x, warm_u = self._input(now, state, reference, chosen)
         result, name, relaxed = self._solve(data, warm_x, warm_u, len(chosen))
         plan = self._accept(now, state, data, chosen, result, name, weight, relaxed)
+        self._late = self._late_answer(now, result, relaxed)
         holder = self._release_held(now, state, weight, neighbours) if plan.status != BRAKING else None
         if holder is not None:
             plan = replace(braking_plan(now, state, self.config, f"keeps braking until {holder} (higher, off its plan) "
@@ -278,10 +280,25 @@ class LocalPlanner:
         data.hard[j] = r < bar.hard_radius_m
         data.omega[j] = 0.0 if data.hard[j] else bar.c0 / (bar.c1 * r + bar.c2)
 
+    def _late_answer(self, now: float, result: NlpResult, relaxed: bool) -> Optional[LocalPlan]:
+        """A converged answer that came after the time limit, kept only to warm-start the next solve.
+
+        It is not driven (the robot has moved on the fallback since it was asked),
+        but it is a far better start than the braking that was driven instead: over
+        ROS on a loaded machine, a robot at rest warm-started from braking needed ~3x
+        the iterations, was late again, and stood for good while the others moved.
+        """
+        cfg = self.config
+        if relaxed or not result.success or result.solve_time_s <= cfg.horizon.solve_time_limit_s:
+            return None
+        times = now + cfg.horizon.step_s * np.arange(cfg.horizon.matching_points + 1)
+        return LocalPlan(times, result.states, result.controls, SOLVED)
+
     def _warm(self, now, state, times):
-        """Previous solution at the new matching instants, or a coasting roll-out."""
+        """Previous solution (or a late answer, see ``_late_answer``) at the new matching instants,
+        or a coasting roll-out."""
         n = self.config.horizon.matching_points
-        prev = self.previous
+        prev = self.previous if self._late is None else self._late
         if prev is not None and prev.times[0] <= now <= prev.end_time:
             u = prev.controls[np.minimum(np.searchsorted(prev.times, times[:-1], "right") - 1, n - 1)]
         else:
