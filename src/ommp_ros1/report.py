@@ -231,9 +231,11 @@ def _share(on_time: int, periods: int) -> Optional[float]:
 def _solve_block(rows: np.ndarray) -> Dict[str, object]:
     """Figures of solves ``rows`` (columns as RobotTrack.solves); see solve_figures."""
     late = rows[:, 4] > rows[:, 6] + 1e-9
+    reused = (rows[:, 1] == 0) & (rows[:, 2] == 0.0)  # a late answer driven a period later: no solve ran
     missed = int(rows[:, 5].sum())
-    return {"solves": int(len(rows)), "late": int(late.sum()), "missed_periods": missed,
-            "within_period": _share(int((~late).sum()), len(rows) + missed),
+    return {"solves": int(len(rows)), "late": int(late.sum()), "reused_late": int(reused.sum()),
+            "missed_periods": missed,
+            "within_period": _share(int((~late & ~reused).sum()), len(rows) + missed),
             "fallbacks": int((rows[:, 1] != 0).sum()),
             "solve_ms": quantiles_ms(rows[:, 2]), "cpu_ms": quantiles_ms(rows[:, 3]),
             "cycle_ms": quantiles_ms(rows[:, 4])}
@@ -254,6 +256,8 @@ def solve_figures(data: BagData, start_s: float = -math.inf, end_s: float = math
     A solve is on time when its plan was published within its period (``cycle_time
     <= period``); ``within_period`` is the share of on-time solves among all the
     periods: solves plus ``missed_periods`` (periods in which no solve started).
+    ``reused_late`` counts the periods that drove a late answer re-checked (solved, with
+    no solve time): they are not on time.
     ``fallbacks`` counts plans not solved (fallback, braking, evading), ``statuses``
     each kind; ``solve_ms`` is the NLP wall time, ``cpu_ms`` its CPU time, ``cycle_ms``
     the time from the period's scheduled start to publication. Fleet-wide figures,

@@ -332,3 +332,17 @@ def test_two_fleets_need_a_choice(tmp_path):
     with pytest.raises(BagError, match=r"several fleets \(/fa/, /fb/\); choose one with --ns"):
         bag_fleet(path)
     assert bag_fleet(path, ns="/fb/") == ("/fb/", ["r0"])
+
+
+def test_a_late_answer_driven_a_period_later_is_not_an_on_time_solve():
+    """The local planner drives a re-checked late answer (solved, no solve time) in the period after
+    it: that period ran no solve, so it must not raise the share of solves within their period."""
+    from ommp_ros1.report import _solve_block
+    # columns: stamp, status, solve time, cpu, cycle time, missed periods, period
+    rows = np.array([[0.00, 0, 0.004, 0.003, 0.010, 0, PERIOD_S],
+                     [0.05, 1, 0.300, 0.030, 0.320, 0, PERIOD_S],   # late: the fallback was driven
+                     [0.37, 0, 0.000, 0.000, 0.002, 0, PERIOD_S],   # its answer, re-checked and driven
+                     [0.42, 0, 0.004, 0.003, 0.010, 0, PERIOD_S]])
+    block = _solve_block(rows)
+    assert (block["solves"], block["late"], block["reused_late"]) == (4, 1, 1)
+    assert block["within_period"] == pytest.approx(2 / 4)

@@ -42,6 +42,7 @@ LOG = logging.getLogger(__name__)
 _TOL = 1e-3  # accepted constraint violation of a returned solution [m]
 _LINE_TOL = 0.02  # the goal line lies this far past the path's end [m]
 _AT_REST_MPS = 0.05  # a neighbour slower than this is at rest (it holds nobody in braking) [m/s]
+_SAME_POSE_M, _SAME_HEADING_RAD = 0.02, 0.02  # a late answer's start this near the robot still fits it
 
 
 class LocalPlanner:
@@ -63,7 +64,7 @@ class LocalPlanner:
                                        config.barrier.off_plan_hold_s)
         self.previous: Optional[LocalPlan] = None
         self.last_solved: Optional[LocalPlan] = None  # fallbacks derive from it, so they never compound
-        self._late: Optional[LocalPlan] = None  # the last solve's answer if it converged too late
+        self._late: Optional[tuple] = None  # (answer, reference) of the last solve if it converged too late
         self._solvers: Dict[tuple, LocalNlp] = {}
         self._line: Optional[tuple] = None  # (reference, b) of the last goal line
         # the whole warm-start roll-out in one call (one call per step cost more than the step)
@@ -99,9 +100,12 @@ class LocalPlanner:
         weight = reference.remaining(state[:2])
         chosen = self._obstacles(now, state, weight, neighbours, obstacles)
         data, warm_x, warm_u = self._input(now, state, reference, chosen)
-        result, name, relaxed = self._solve(data, warm_x, warm_u, len(chosen))
-        plan = self._accept(now, state, data, chosen, result, name, weight, relaxed)
-        self._late = self._late_answer(now, result, relaxed)
+        plan = self._late_rechecked(now, state, reference, data, len(chosen), weight)
+        self._late = None
+        if plan is None:
+            result, name, relaxed = self._solve(data, warm_x, warm_u, len(chosen))
+            plan = self._accept(now, state, data, chosen, result, name, weight, relaxed)
+            self._late = self._late_answer(now, reference, result, relaxed)
         holder = self._release_held(now, state, weight, neighbours) if plan.status != BRAKING else None
         if holder is not None:
             plan = replace(braking_plan(now, state, self.config, f"keeps braking until {holder} (higher, off its plan) "
@@ -280,25 +284,48 @@ class LocalPlanner:
         data.hard[j] = r < bar.hard_radius_m
         data.omega[j] = 0.0 if data.hard[j] else bar.c0 / (bar.c1 * r + bar.c2)
 
-    def _late_answer(self, now: float, result: NlpResult, relaxed: bool) -> Optional[LocalPlan]:
-        """A converged answer that came after the time limit, kept only to warm-start the next solve.
+    def _late_answer(self, now: float, reference: ReferencePath, result: NlpResult,
+                     relaxed: bool) -> Optional[tuple]:
+        """(answer, reference) of a solve that converged after the time limit, else None.
 
-        It is not driven (the robot has moved on the fallback since it was asked),
-        but it is a far better start than the braking that was driven instead: over
-        ROS on a loaded machine, a robot at rest warm-started from braking needed ~3x
-        the iterations, was late again, and stood for good while the others moved.
+        It is not driven now: the robot drove its fallback while it was solved, and the
+        neighbours moved. The next step warm-starts from it, and drives it if it is still
+        valid (``_late_rechecked``). Over ROS on a loaded machine, robots at rest whose
+        every answer came late were warm-started from braking instead, needed ~3x the
+        iterations, were late again and stood for good while the others moved.
         """
         cfg = self.config
         if relaxed or not result.success or result.solve_time_s <= cfg.horizon.solve_time_limit_s:
             return None
         times = now + cfg.horizon.step_s * np.arange(cfg.horizon.matching_points + 1)
-        return LocalPlan(times, result.states, result.controls, SOLVED)
+        return LocalPlan(times, result.states, result.controls, SOLVED), reference
+
+    def _late_rechecked(self, now, state, reference, data, count, weight) -> Optional[LocalPlan]:
+        """The last late answer, started now, if the robot has not moved since it was asked
+        and it keeps clear of where the map and the chosen obstacles are now; else None.
+
+        A robot held at rest (it braked while the answer was late) is where the answer
+        starts, so the answer is as good a plan now as then, but for the obstacles' motion
+        in between: it is driven only if it intrudes into none of their discs (d0) nor
+        into the map, as the fallbacks are judged.
+        """
+        if self._late is None or self._late[1] is not reference:
+            return None
+        late = self._late[0]
+        q0 = late.states[0]
+        turned = abs((state[4] - q0[4] + np.pi) % (2 * np.pi) - np.pi)
+        if np.hypot(*(state[:2] - q0[:2])) > _SAME_POSE_M or turned > _SAME_HEADING_RAD \
+                or np.max(np.abs(state[2:4] - q0[2:4])) > _AT_REST_MPS:
+            return None
+        plan = LocalPlan(now + late.times - late.times[0], late.states, late.controls, SOLVED,
+                         reason="late answer, still clear", weight=weight)
+        return plan if self._intrusion(plan, data, count) == (0, 0) else None
 
     def _warm(self, now, state, times):
         """Previous solution (or a late answer, see ``_late_answer``) at the new matching instants,
         or a coasting roll-out."""
         n = self.config.horizon.matching_points
-        prev = self.previous if self._late is None else self._late
+        prev = self.previous if self._late is None else self._late[0]
         if prev is not None and prev.times[0] <= now <= prev.end_time:
             u = prev.controls[np.minimum(np.searchsorted(prev.times, times[:-1], "right") - 1, n - 1)]
         else:

@@ -155,6 +155,12 @@ class LocalPlannerNode:
             self.odom_stamp = msg.header.stamp.to_sec() or self.odom_time
 
     def on_path(self, msg: WeightedPath) -> None:
+        with self.lock:
+            if self.path is not None and msg.revision == self.path.revision and msg.robot_id == self.path.robot_id:
+                # the global planner re-broadcasts paths (1 Hz): keep the reference, whose identity
+                # tells the planner it is the same path (goal line memory, late answers)
+                self.path, self.path_time = msg, rospy.get_time()
+                return
         try:
             reference = path_to_reference(msg)
         except OmmpError as err:
