@@ -59,3 +59,7 @@ solver:
 trigger:
   stall_time_s: 3.0
   progress_min_m: 0.2
+overload:  # beyond the paper: a robot whose solves stall drives slower for a while
+  speed_mps: 0.5  # wheel speeds are capped at this [m/s] (0 = off) ...
+  stall_s: 0.1  # ... after a solve that took longer than this [s] ...
+  hold_s: 2.0  # ... for this long [s]

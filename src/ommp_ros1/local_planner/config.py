@@ -181,6 +181,27 @@ class TriggerConfig:
 
 
 @dataclass(frozen=True)
+class OverloadConfig:
+    """Beyond the paper: a robot whose solves overrun their period drives slower.
+
+    An overloaded planner (a busy computer) drives tails and braking planned for
+    where everyone was periods ago; at 2 m/s these ran robots into shelves and each
+    other (8 robots over ROS on 2 cores). Over ROS stalls come in bursts, a few
+    quick solves between them, so the cap holds for a time after the last stall
+    rather than following a share of solves. Counted only with a finite
+    ``horizon.solve_time_limit_s``: the simulator's deterministic budget has none.
+    """
+
+    speed_mps: float = 0.5  # wheel speed cap while overloaded (0 = off)
+    stall_s: float = 0.1  # a solve longer than this (two periods) is a stall ...
+    hold_s: float = 2.0  # ... and the cap holds this long after the last one [s]
+
+    def validate(self) -> None:
+        if self.speed_mps < 0 or not (self.stall_s > 0 and self.hold_s > 0):
+            raise ValueError("overload: speed_mps >= 0, stall_s > 0 and hold_s > 0")
+
+
+@dataclass(frozen=True)
 class LocalPlannerConfig:
     """Everything the local planner of one robot needs."""
 
@@ -192,10 +213,11 @@ class LocalPlannerConfig:
     static: StaticConfig = field(default_factory=StaticConfig)
     solver: SolverConfig = field(default_factory=SolverConfig)
     trigger: TriggerConfig = field(default_factory=TriggerConfig)
+    overload: OverloadConfig = field(default_factory=OverloadConfig)
 
     def validate(self) -> None:
         for group in (self.model, self.limits, self.horizon, self.weights, self.barrier,
-                      self.static, self.solver, self.trigger):
+                      self.static, self.solver, self.trigger, self.overload):
             group.validate()
         if self.horizon.solve_time_limit_s > 1.0 / self.horizon.solve_hz * 4 + 1e-9:
             raise ValueError("horizon.solve_time_limit_s must not exceed 4 solve periods")

@@ -88,6 +88,8 @@ class NlpInput:
         decay: (K,) 1 - gamma; 1 for a slot already inside d0 (then the distance
             must only not shrink, which a robot at rest can always keep).
         planes: (N+1, S, 3) static half-planes (nx, ny, b) around each matching point.
+        speed_cap: |wheel speed| bound [m/s] below the limit (overload), reached from
+            q0's speeds at the acceleration limit; inf = none. A bound, not a parameter.
     """
 
     q0: np.ndarray
@@ -104,6 +106,7 @@ class NlpInput:
     b_prev: np.ndarray
     decay: np.ndarray
     planes: np.ndarray
+    speed_cap: float = math.inf
 
 
 @dataclass
@@ -278,7 +281,8 @@ class LocalNlp:
         lbg = self.lbg0.copy()
         if self.slots:
             lbg[self._cbf_rows[:, ~np.asarray(data.hard, dtype=bool)]] = _SOFT_LB
-        args = dict(x0=x0, p=self.params.pack(data), lbx=self.lbx, ubx=self.ubx, lbg=lbg, ubg=self.ubg0)
+        lbx, ubx = self._speed_bounds(data)
+        args = dict(x0=x0, p=self.params.pack(data), lbx=lbx, ubx=ubx, lbg=lbg, ubg=self.ubg0)
         if self.solver_name == "ipopt" and self._lam is not None:
             args.update(self._lam)
         start, cpu = time.perf_counter(), time.thread_time()
@@ -312,6 +316,21 @@ class LocalNlp:
             g = np.asarray(self._constraints(w, p)).ravel()
         worst = max(float(np.max(lbg - g, initial=0.0)), float(np.max(g - self.ubg0, initial=0.0)))
         return max(worst, float(np.max(self.lbx - w, initial=0.0)), float(np.max(w - self.ubx, initial=0.0)))
+
+    def _speed_bounds(self, data: NlpInput):
+        """(lbx, ubx) with the wheel speeds of X_1..X_N within ``data.speed_cap``, or above it
+        only as far as braking at the acceleration limit from q0 must (so it stays feasible)."""
+        if not math.isfinite(data.speed_cap):
+            return self.lbx, self.ubx
+        lim, h = self.config.limits, self.config.horizon.step_s
+        v0 = float(np.max(np.abs(data.q0[2:4])))
+        k = np.arange(1, self.n + 1)
+        cap = np.minimum(np.maximum(data.speed_cap, v0 - lim.wheel_accel_mps2 * h * k), lim.wheel_speed_mps)
+        rows = (k * (NXA + NU))[:, None] + np.array([2, 3])  # v_r, v_l of X_k
+        lbx, ubx = self.lbx.copy(), self.ubx.copy()
+        ubx[rows] = cap[:, None]
+        lbx[rows] = -cap[:, None] if lim.allow_reverse else 0.0
+        return lbx, ubx
 
     def _pack(self, states: np.ndarray, controls: np.ndarray) -> np.ndarray:
         parts = [np.concatenate([states[k], controls[k]]) for k in range(self.n)] + [states[self.n]]

@@ -18,6 +18,7 @@ and never for a failed solve.
 from __future__ import annotations
 
 import itertools
+import math
 import logging
 import time
 from dataclasses import replace
@@ -65,6 +66,7 @@ class LocalPlanner:
         self.previous: Optional[LocalPlan] = None
         self.last_solved: Optional[LocalPlan] = None  # fallbacks derive from it, so they never compound
         self._late: Optional[tuple] = None  # (answer, reference) of the last solve if it converged too late
+        self._stalled_at = -math.inf  # time [s] of the last solve that stalled (OverloadConfig)
         self._solvers: Dict[tuple, LocalNlp] = {}
         self._line: Optional[tuple] = None  # (reference, b) of the last goal line
         # the whole warm-start roll-out in one call (one call per step cost more than the step)
@@ -100,12 +102,7 @@ class LocalPlanner:
         weight = reference.remaining(state[:2])
         chosen = self._obstacles(now, state, weight, neighbours, obstacles)
         data, warm_x, warm_u = self._input(now, state, reference, chosen)
-        plan = self._late_rechecked(now, state, reference, data, len(chosen), weight)
-        self._late = None
-        if plan is None:
-            result, name, relaxed = self._solve(data, warm_x, warm_u, len(chosen))
-            plan = self._accept(now, state, data, chosen, result, name, weight, relaxed)
-            self._late = self._late_answer(now, reference, result, relaxed)
+        plan = self._solved_or_late(now, state, reference, chosen, data, warm_x, warm_u, weight)
         holder = self._release_held(now, state, weight, neighbours) if plan.status != BRAKING else None
         if holder is not None:
             plan = replace(braking_plan(now, state, self.config, f"keeps braking until {holder} (higher, off its plan) "
@@ -119,6 +116,23 @@ class LocalPlanner:
         self.previous = plan
         if plan.status == SOLVED:
             self.last_solved = plan
+        return plan
+
+    def _solved_or_late(self, now, state, reference, chosen, data, warm_x, warm_u, weight) -> LocalPlan:
+        """This period's plan: the last late answer if it is still valid (``_late_rechecked``),
+        else the solve's (or its fallback); a stalled solve starts the overload cap."""
+        plan = self._late_rechecked(now, state, reference, data, len(chosen), weight)
+        self._late = None
+        if plan is None:
+            result, name, relaxed = self._solve(data, warm_x, warm_u, len(chosen))
+            plan = self._accept(now, state, data, chosen, result, name, weight, relaxed)
+            self._late = self._late_answer(now, reference, result, relaxed)
+            if math.isfinite(self.config.horizon.solve_time_limit_s) \
+                    and result.solve_time_s > self.config.overload.stall_s:  # not the simulator's budget
+                self._stalled_at = now
+        if math.isfinite(data.speed_cap) and plan.status == SOLVED and not plan.reason:
+            plan = replace(plan, reason=f"overloaded (a solve stalled {now - self._stalled_at:.1f} s ago): "
+                                        f"wheel speeds capped at {data.speed_cap:g} m/s")
         return plan
 
     def _release_held(self, now, state, weight, neighbours) -> Optional[str]:
@@ -201,6 +215,7 @@ class LocalPlanner:
         warm_x, warm_u = self._warm(now, state, times)
         data = empty_input(cfg, self.solver(len(chosen), cfg.solver.name).slots, self.sectors)
         data.q0 = state
+        data.speed_cap = self._speed_cap(now)
         s_now = reference.project(state[:2])[0][0]
         # The goal lies beyond what the horizon can reach, so a plan (which the
         # lower-priority robots take as a prediction) ends moving, not parked.
@@ -218,6 +233,12 @@ class LocalPlanner:
             self._fill_slot(data, j, o, times, state)
         data.path_scale = self._path_scale(data, warm_x)
         return data, warm_x, warm_u
+
+    def _speed_cap(self, now: float) -> float:
+        """The overload wheel speed cap [m/s] within ``overload.hold_s`` of the last stalled
+        solve (see OverloadConfig), else inf."""
+        ov = self.config.overload
+        return ov.speed_mps if ov.speed_mps > 0 and now - self._stalled_at < ov.hold_s else math.inf
 
     def _recovering(self, planes: np.ndarray, p0: np.ndarray) -> np.ndarray:
         """``planes`` that a robot already too near an obstacle cell can satisfy.
@@ -316,6 +337,8 @@ class LocalPlanner:
         turned = abs((state[4] - q0[4] + np.pi) % (2 * np.pi) - np.pi)
         if np.hypot(*(state[:2] - q0[:2])) > _SAME_POSE_M or turned > _SAME_HEADING_RAD \
                 or np.max(np.abs(state[2:4] - q0[2:4])) > _AT_REST_MPS:
+            return None
+        if np.max(np.abs(late.states[1:, 2:4])) > data.speed_cap + 1e-6:  # solved before the overload
             return None
         plan = LocalPlan(now + late.times - late.times[0], late.states, late.controls, SOLVED,
                          reason="late answer, still clear", weight=weight)

@@ -24,7 +24,9 @@ AT_REST = np.array([0.0, 0.0, 0.0, 0.0, 0.0])
 
 @pytest.fixture
 def always_late(config):
-    return replace(config, horizon=replace(config.horizon, solve_time_limit_s=1e-7))
+    """Every answer late (and, for these tests, no overload cap: see test_overload.py)."""
+    return replace(config, horizon=replace(config.horizon, solve_time_limit_s=1e-7),
+                   overload=replace(config.overload, speed_mps=0.0))
 
 
 def late_then(config, state, reference=PATH, neighbours=()):
