@@ -83,6 +83,19 @@ def neighbour_obstacle(traj: LocalTrajectory, path_xy: Optional[np.ndarray], sta
     return TrajectoryObstacle(ob.id, ob.times, ob.xy, ob.radius_m, ob.weight, ob.path_xy, committed=False)
 
 
+def state_only_obstacle(rid: str, state: tuple, now: float, radius_m: float) -> TrajectoryObstacle:
+    """A neighbour that publishes its state but no trajectory yet (its planner is still preparing
+    the map's NLP, or has no path): a still disc at the state's pose, off its plan.
+
+    Without it such a robot was invisible to the others, and one drove into it at its start.
+    Its radius is this robot's (RobotState carries none).
+    """
+    _, msg = state
+    xy = np.array([[msg.pose.x, msg.pose.y]] * 2, dtype=float)
+    return TrajectoryObstacle(rid, np.array([now, now + _STILL_S]), xy, float(radius_m), float(msg.weight), None,
+                              committed=False)
+
+
 def moving_obstacles(msg: MovingObstacleArray) -> List[TrajectoryObstacle]:
     """People, forklifts, foreign robots: always higher priority (weight None)."""
     t0 = msg.header.stamp.to_sec()

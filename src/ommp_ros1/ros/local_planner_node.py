@@ -18,7 +18,8 @@ Subscribes: ``odom`` (nav_msgs/Odometry), ``weighted_path`` (WeightedPath),
 Priority beyond the paper: a neighbour that is not on a solved plan (its state is
     STOPPED or FAILED, or older than ~odom_timeout) outranks this robot whatever
     the weights, on its last trajectory, or still at its state's pose if it
-    stopped publishing trajectories; an unresponsive robot is a still obstacle.
+    stopped publishing trajectories; an unresponsive robot is a still obstacle, and so is
+    a neighbour that publishes a state but no trajectory yet (its planner is preparing).
 Publishes: ``local_trajectory`` (LocalTrajectory, 20 Hz, with the solve's figures: status,
     solver, NLP wall and CPU time, and the period's: ``cycle_time`` from the period's
     scheduled start to publication, ``missed_periods`` without a solve; see PeriodClock),
@@ -49,7 +50,7 @@ from ..local_planner import LocalPlanner, LocalPlannerConfig, WheelCommandSource
 from . import logbridge
 from .conversions import msg_to_grid
 from .local_planner_conv import (moving_obstacles, names, neighbour_obstacle, odom_to_state, path_ahead,
-                                 path_to_reference, plan_to_msg)
+                                 path_to_reference, plan_to_msg, state_only_obstacle)
 
 
 _GOAL_TOL_M = 0.1  # ARRIVED: this close to the path's end [m], and at rest
@@ -265,12 +266,15 @@ class LocalPlannerNode:
                     continue
                 ahead = path_ahead(self.paths[rid], traj.weight, reach) if rid in self.paths else None
                 neighbours.append((traj, ahead, self.states.get(rid)))
+            silent = [(rid, st) for rid, st in self.states.items()
+                      if rid not in gone and not getattr(self.trajectories.get(rid), "points", None)]
             obstacles = list(self.obstacles) + list(self.unresponsive)
         if reason:
             self.stop(now, reason, state)
             return
         try:
             others = [neighbour_obstacle(t, a, st, now, self.odom_timeout) for t, a, st in neighbours if t.points]
+            others += [state_only_obstacle(rid, st, now, self.config.model.robot_radius_m) for rid, st in silent]
             start = solve_state(state, age, self.source.current(), self.config)
             plan = planner.step(now, start, reference, others, obstacles)
         except OmmpError as err:

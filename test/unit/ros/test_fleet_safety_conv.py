@@ -62,6 +62,23 @@ def test_a_neighbour_that_stopped_publishing_trajectories_is_still_at_its_state(
     assert ob.times[0] == pytest.approx(11.05)
 
 
+def test_a_neighbour_with_a_state_but_no_trajectory_is_a_still_disc_the_planner_keeps_clear_of(msgs, conv):
+    """A robot whose planner still prepares the map's NLP publishes its state only: over ROS
+    a neighbour drove into it at its start (the node had skipped robots without a trajectory)."""
+    from ommp_ros1.local_planner import LocalPlanner, LocalPlannerConfig
+    from ommp_ros1.local_planner.reference import ReferencePath
+    st = state(msgs, msgs.RobotState.STOPPED, 5.0, x=2.0, y=0.0)
+    st.weight = 0.0
+    ob = conv.state_only_obstacle("r6", (5.0, st), 5.05, 0.3)
+    assert (ob.id, ob.committed, ob.weight, ob.radius_m) == ("r6", False, 0.0, 0.3)
+    np.testing.assert_allclose(ob.xy, [[2.0, 0.0], [2.0, 0.0]])
+    config = LocalPlannerConfig()
+    planner = LocalPlanner(config, robot_id="r4")
+    plan = planner.step(5.05, np.array([0.0, 0.0, 1.0, 1.0, 0.0]), ReferencePath.from_arrays([[0, 0], [10, 0]]), [ob])
+    d0 = 2 * config.model.robot_radius_m + config.barrier.margin_m
+    assert np.min(np.hypot(*(plan.states[:, :2] - [2.0, 0.0]).T)) >= d0 - 1e-3
+
+
 def test_odometry_composed_with_the_start_pose(msgs):
     from nav_msgs.msg import Odometry
     gp = importlib.import_module("ommp_ros1.ros.global_planner_node")
