@@ -57,9 +57,8 @@ class StaticObstacles:
     def half_planes(self, points: np.ndarray) -> np.ndarray:
         """(len(points), S, 3) half-planes (nx, ny, b); unused ones are (0, 0, -1).
 
-        Each sector's plane comes from its nearest cell: the k-d tree returns the
-        cells nearest first, so that is the first one of the sector along k (all
-        points and sectors at once: a loop per point cost a millisecond a solve).
+        Each sector's plane comes from its nearest cell, all points and sectors at
+        once (a loop per point cost a millisecond a solve).
         """
         m, sectors = len(points), self.sectors
         out = np.zeros((m, sectors, 3))
@@ -74,11 +73,28 @@ class StaticObstacles:
         away = np.asarray(points, dtype=float)[:, None, :] - obs
         angle = np.arctan2(-away[..., 1], -away[..., 0])  # direction from the point to the cell
         sector = ((angle + math.pi) / (2 * math.pi) * sectors).astype(int) % sectors
+        rank = self._rank(dist, ok)
         hit = ok[:, None, :] & (sector[:, None, :] == np.arange(sectors)[None, :, None])  # (m, S, k)
-        first = np.argmax(hit, axis=2)
+        first = np.argmin(np.where(hit, rank[:, None, :], k), axis=2)
         found = np.take_along_axis(hit, first[..., None], axis=2)[..., 0]
         rows = np.arange(m)[:, None]
         a, o = away[rows, first][found], obs[rows, first][found]
-        n = a / np.linalg.norm(a, axis=1, keepdims=True)
-        out[found] = np.column_stack([n, np.sum(n * o, axis=1) + self.clear_m])
+        # batched matmul rounds as the 1-D dot products always did (a sum of products does not)
+        n = a / np.sqrt((a[:, None, :] @ a[:, :, None])[:, 0])
+        out[found] = np.column_stack([n, (n[:, None, :] @ o[:, :, None])[:, 0, 0] + self.clear_m])
         return out
+
+    @staticmethod
+    def _rank(dist: np.ndarray, ok: np.ndarray) -> np.ndarray:
+        """(m, k) order of each usable neighbour by distance (k for unusable ones).
+
+        Equidistant cells (common on a grid) are ordered as ``np.argsort`` orders the
+        usable distances of each point, as the planner always has: another of two
+        equally near cells is an equally valid plane, but it changes the solution in
+        the last digits, and a fleet's run from there on.
+        """
+        rank = np.full(dist.shape, dist.shape[1])
+        for i in range(len(dist)):
+            usable = np.flatnonzero(ok[i])
+            rank[i, usable[np.argsort(dist[i, usable])]] = np.arange(len(usable))
+        return rank

@@ -100,6 +100,39 @@ def test_each_sectors_half_plane_comes_from_its_nearest_cell(config):
             assert gap == pytest.approx(static.clear_m - float(np.min(dist[mine])), abs=1e-9)
 
 
+def _half_planes_point_by_point(static: StaticObstacles, points: np.ndarray) -> np.ndarray:
+    """The half-planes as first written, one point and one cell at a time (the regression oracle)."""
+    out = np.zeros((len(points), static.sectors, 3))
+    out[..., 2] = -1.0
+    k = min(48, len(static.points))
+    dist, idx = static.tree.query(points, k=k, distance_upper_bound=static.config.static.search_radius_m)
+    for row, p, d, i in zip(out, points, dist.reshape(len(points), k), idx.reshape(len(points), k)):
+        ok = np.isfinite(d) & (d > 1e-9)
+        obs = static.points[i[ok]]
+        away = p - obs
+        sector = ((np.arctan2(-away[:, 1], -away[:, 0]) + np.pi) / (2 * np.pi) * static.sectors).astype(int) \
+            % static.sectors
+        for j in np.argsort(d[ok]):
+            if row[sector[j], 2] == -1.0 and not np.any(row[sector[j], :2]):
+                n = away[j] / np.linalg.norm(away[j])
+                row[sector[j]] = (n[0], n[1], float(n @ obs[j]) + static.clear_m)
+    return out
+
+
+def test_half_planes_are_those_of_the_point_by_point_formulation_to_the_last_bit(config):
+    """A change in the last digit of one plane changes a fleet's run from there on (warehouse-16
+    diverged at 5.2 s): the simulator's figures stay comparable only if this holds exactly."""
+    from ommp_ros1.mapfile import load_map
+    from pathlib import Path
+    grid = load_map(Path(__file__).resolve().parents[3] / "maps" / "warehouse.yaml")
+    static = StaticObstacles(grid, config)
+    rng = np.random.default_rng(11)
+    for _ in range(40):
+        points = rng.uniform([0.5, 0.5], [24.5, 14.5], size=(16, 2))
+        points[::3] = np.round(points[::3] / grid.resolution) * grid.resolution  # on the grid: ties
+        assert np.array_equal(static.half_planes(points), _half_planes_point_by_point(static, points))
+
+
 def test_half_planes_are_unused_in_open_space(config):
     grid = GridMap(np.zeros((100, 100), dtype=np.int8), 0.1)
     planes = StaticObstacles(grid, config).half_planes(np.array([[5.0, 5.0]]))
