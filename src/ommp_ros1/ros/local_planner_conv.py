@@ -139,12 +139,19 @@ def plan_to_msg(plan: LocalPlan, robot_id: str, radius: float, frame_id: str) ->
     return msg
 
 
-def path_ahead(msg: WeightedPath, weight: float, reach_m: float) -> np.ndarray:
-    """The part of a neighbour's path from its current remaining length ``weight`` on, ``reach_m`` long."""
-    w = np.asarray(msg.weight, dtype=float)
-    xy = np.array([[ps.pose.position.x, ps.pose.position.y] for ps in msg.path.poses], dtype=float)
+def path_arrays(msg: WeightedPath) -> Tuple[np.ndarray, np.ndarray]:
+    """A neighbour's path as (xy (n, 2), remaining-length weights (n,)), converted once on receipt:
+    converting its ~500 poses at every solve for every neighbour cost ~0.8 ms a period."""
+    xy = np.array([[ps.pose.position.x, ps.pose.position.y] for ps in msg.path.poses], dtype=float).reshape(-1, 2)
+    return xy, np.asarray(msg.weight, dtype=float)
+
+
+def path_ahead(path: Tuple[np.ndarray, np.ndarray], weight: float, reach_m: float) -> np.ndarray:
+    """The part of a neighbour's path (``path_arrays``) from its current remaining length ``weight`` on,
+    ``reach_m`` long."""
+    xy, w = path
     if len(w) != len(xy) or len(xy) == 0:
-        return xy.reshape(-1, 2)
+        return xy
     keep = (w <= weight + 1e-6) & (w >= weight - reach_m)
     return xy[keep] if np.any(keep) else xy[-1:]
 

@@ -50,7 +50,7 @@ from ..local_planner import LocalPlanner, LocalPlannerConfig, WheelCommandSource
 from . import logbridge
 from .conversions import msg_to_grid
 from .local_planner_conv import (moving_obstacles, names, neighbour_obstacle, odom_to_state, path_ahead,
-                                 path_to_reference, plan_to_msg, state_only_obstacle)
+                                 path_arrays, path_to_reference, plan_to_msg, state_only_obstacle)
 
 
 _GOAL_TOL_M = 0.1  # ARRIVED: this close to the path's end [m], and at rest
@@ -123,7 +123,7 @@ class LocalPlannerNode:
         self.path: Optional[WeightedPath] = None
         self.reference = None
         self.trajectories: Dict[str, LocalTrajectory] = {}
-        self.paths: Dict[str, WeightedPath] = {}
+        self.paths: Dict[str, tuple] = {}  # rid -> path_arrays of its weighted_path
         self.states: Dict[str, tuple] = {}  # rid -> (receipt time [s], RobotState)
         self.unresponsive: list = []
         self.subs: Dict[str, list] = {}
@@ -228,8 +228,14 @@ class LocalPlannerNode:
                 rospy.Subscriber(f"{self.parent}{rid}/local_trajectory", LocalTrajectory,
                                  self._store, (self.trajectories, rid), queue_size=1),
                 rospy.Subscriber(f"{self.parent}{rid}/weighted_path", WeightedPath,
-                                 self._store, (self.paths, rid), queue_size=1),
+                                 self._on_neighbour_path, rid, queue_size=1),
                 rospy.Subscriber(f"{self.parent}{rid}/state", RobotState, self._on_state, rid, queue_size=1)]
+
+    def _on_neighbour_path(self, msg: WeightedPath, rid: str) -> None:
+        arrays = path_arrays(msg)
+        with self.lock:
+            if rid in self.subs:
+                self.paths[rid] = arrays
 
     def _store(self, msg, where) -> None:
         table, rid = where

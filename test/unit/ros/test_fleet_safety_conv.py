@@ -103,3 +103,18 @@ def test_a_raised_flag_asks_again_after_the_cooldown(msgs):
     assert not node._may_ask(3, 11.0)  # same path, within the cooldown
     assert node._may_ask(3, 12.0)  # same path, the flag still up 2 s later
     assert node._may_ask(4, 10.5)  # a new path: its first request goes out at once
+
+
+def test_a_neighbours_path_ahead_is_cut_from_arrays_converted_once(msgs, conv):
+    from geometry_msgs.msg import PoseStamped
+    path = msgs.WeightedPath(robot_id="r1", revision=3)
+    for i in range(11):  # x = 0 .. 10 m, remaining length 10 .. 0 m
+        pose = PoseStamped()
+        pose.pose.position.x = float(i)
+        path.path.poses.append(pose)
+    path.weight = [10.0 - i for i in range(11)]
+    arrays = conv.path_arrays(path)
+    np.testing.assert_allclose(conv.path_ahead(arrays, 7.0, 3.0)[:, 0], [3.0, 4.0, 5.0, 6.0])
+    np.testing.assert_allclose(conv.path_ahead(arrays, -1.0, 3.0), [[10.0, 0.0]])  # past its end: the end
+    path.weight = []  # no weights: the whole path
+    assert len(conv.path_ahead(conv.path_arrays(path), 7.0, 3.0)) == 11
