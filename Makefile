@@ -28,9 +28,9 @@ unit:
 rostest:
 	@bash scripts/rostests.sh
 
-# The end-to-end fleet rostest, known failing (see test/rostest/known_failing/README.md).
+# The end-to-end fleet rostest alone (make test runs it with the others).
 test-e2e: setup
-	@bash scripts/rostests.sh test/rostest/known_failing/*.test
+	@bash scripts/rostests.sh test/rostest/fleet_e2e.test
 
 lint:
 	@echo "[lint] Python 3.8 compatibility (vermin) of the package and nodes"

@@ -119,13 +119,23 @@ class FleetTest(unittest.TestCase):
         while time.monotonic() < arrive_by and not all(
                 fleet.status(r) == RobotState.ARRIVED for r in others):
             time.sleep(0.5)
+        # The dead robot may stand where another's goal is: arriving there would be a collision,
+        # so that robot must stop as near its goal as the planners' safety distance d0 allows.
+        margin = float(rospy.get_param(f"{ids[0]}/local_planner/local_planner/barrier/margin_m", 0.05))
+        d0 = 2.0 * scenario.robot_radius + margin
         for rid in others:
             spec = next(r for r in scenario.robots if r.id == rid)
             with fleet.lock:
                 off = math.dist(fleet.pose[rid], spec.goal[:2])
-            check(fleet.status(rid) == RobotState.ARRIVED and off < GOAL_TOLERANCE_M,
-                  f"{rid} arrived within {bound:.0f} s of the kill (status {fleet.status(rid)}, "
-                  f"true pose {off:.3f} m from its goal)")
+            blocked = d0 - math.dist(spec.goal[:2], parked)
+            if blocked <= 0.0:
+                check(fleet.status(rid) == RobotState.ARRIVED and off < GOAL_TOLERANCE_M,
+                      f"{rid} arrived within {bound:.0f} s of the kill (status {fleet.status(rid)}, "
+                      f"true pose {off:.3f} m from its goal)")
+            else:
+                check(off < blocked + GOAL_TOLERANCE_M,
+                      f"{rid} stopped as near its goal as the dead {victim} allows within {bound:.0f} s "
+                      f"({off:.3f} m from its goal, which lies {d0 - blocked:.3f} m from {victim}; d0 {d0:.2f} m)")
         limit = 2.0 * scenario.robot_radius
         check(fleet.min_separation >= limit, f"true poses never closer than {limit:.2f} m: smallest "
                                              f"{fleet.min_separation:.3f} m {fleet.closest}")
