@@ -18,8 +18,8 @@ and never for a failed solve.
 from __future__ import annotations
 
 import itertools
-import math
 import logging
+import math
 import time
 from dataclasses import replace
 from typing import Dict, List, Optional, Sequence
