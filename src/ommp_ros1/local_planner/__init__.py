@@ -5,7 +5,8 @@ Modules: ``config`` (LocalPlannerConfig), ``model`` (differential drive),
 ``static`` (map half-planes), ``reference`` (the tracked path), ``priority``
 (weights and order), ``trigger`` (replan flag, path choice), ``plan``
 (LocalPlan), ``controller`` (fallback, braking, 200 Hz wheel commands),
-``planner`` (LocalPlanner.step), ``sim`` (a plant for closed-loop tests),
+``planner`` (LocalPlanner.step), ``overload`` (late answers, the overload speed cap),
+``sim`` (a plant for closed-loop tests),
 ``precompile`` (fill the jit cache: ``python -m ommp_ros1.local_planner.precompile``).
 """
 from __future__ import annotations

@@ -33,6 +33,7 @@ from .controller import braking_plan, fallback_plan
 from .cylinders import resample, segment_distance
 from .model import NX, discrete_dynamics
 from .nlp import LocalNlp, NlpInput, NlpResult, empty_input
+from .overload import SolveTiming
 from .plan import BRAKING, EVADING, FALLBACK, SOLVED, LocalPlan
 from .priority import PriorityMemory, TrajectoryObstacle
 from .reference import ReferencePath
@@ -43,7 +44,6 @@ LOG = logging.getLogger(__name__)
 _TOL = 1e-3  # accepted constraint violation of a returned solution [m]
 _LINE_TOL = 0.02  # the goal line lies this far past the path's end [m]
 _AT_REST_MPS = 0.05  # a neighbour slower than this is at rest (it holds nobody in braking) [m/s]
-_SAME_POSE_M, _SAME_HEADING_RAD = 0.02, 0.02  # a late answer's start this near the robot still fits it
 
 
 class LocalPlanner:
@@ -65,8 +65,7 @@ class LocalPlanner:
                                        config.barrier.off_plan_hold_s)
         self.previous: Optional[LocalPlan] = None
         self.last_solved: Optional[LocalPlan] = None  # fallbacks derive from it, so they never compound
-        self._late: Optional[tuple] = None  # (answer, reference) of the last solve if it converged too late
-        self._stalled_at = -math.inf  # time [s] of the last solve that stalled (OverloadConfig)
+        self.timing = SolveTiming(config)  # late answers and the overload cap
         self._solvers: Dict[tuple, LocalNlp] = {}
         self._line: Optional[tuple] = None  # (reference, b) of the last goal line
         # the whole warm-start roll-out in one call (one call per step cost more than the step)
@@ -119,20 +118,16 @@ class LocalPlanner:
         return plan
 
     def _solved_or_late(self, now, state, reference, chosen, data, warm_x, warm_u, weight) -> LocalPlan:
-        """This period's plan: the last late answer if it is still valid (``_late_rechecked``),
-        else the solve's (or its fallback); a stalled solve starts the overload cap."""
-        plan = self._late_rechecked(now, state, reference, data, len(chosen), weight)
-        self._late = None
+        """This period's plan: the last late answer if it is still valid, else the solve's (or its
+        fallback); see ``overload.SolveTiming``."""
+        plan = self.timing.rechecked(now, state, reference, data, weight,
+                                     lambda p: self._intrusion(p, data, len(chosen)))
         if plan is None:
             result, name, relaxed = self._solve(data, warm_x, warm_u, len(chosen))
             plan = self._accept(now, state, data, chosen, result, name, weight, relaxed)
-            self._late = self._late_answer(now, reference, result, relaxed)
-            if math.isfinite(self.config.horizon.solve_time_limit_s) \
-                    and result.solve_time_s > self.config.overload.stall_s:  # not the simulator's budget
-                self._stalled_at = now
+            self.timing.record(now, reference, result, relaxed)
         if math.isfinite(data.speed_cap) and plan.status == SOLVED and not plan.reason:
-            plan = replace(plan, reason=f"overloaded (a solve stalled {now - self._stalled_at:.1f} s ago): "
-                                        f"wheel speeds capped at {data.speed_cap:g} m/s")
+            plan = replace(plan, reason=self.timing.reason(now, data.speed_cap))
         return plan
 
     def _release_held(self, now, state, weight, neighbours) -> Optional[str]:
@@ -215,7 +210,7 @@ class LocalPlanner:
         warm_x, warm_u = self._warm(now, state, times)
         data = empty_input(cfg, self.solver(len(chosen), cfg.solver.name).slots, self.sectors)
         data.q0 = state
-        data.speed_cap = self._speed_cap(now)
+        data.speed_cap = self.timing.speed_cap(now)
         s_now = reference.project(state[:2])[0][0]
         # The goal lies beyond what the horizon can reach, so a plan (which the
         # lower-priority robots take as a prediction) ends moving, not parked.
@@ -233,12 +228,6 @@ class LocalPlanner:
             self._fill_slot(data, j, o, times, state)
         data.path_scale = self._path_scale(data, warm_x)
         return data, warm_x, warm_u
-
-    def _speed_cap(self, now: float) -> float:
-        """The overload wheel speed cap [m/s] within ``overload.hold_s`` of the last stalled
-        solve (see OverloadConfig), else inf."""
-        ov = self.config.overload
-        return ov.speed_mps if ov.speed_mps > 0 and now - self._stalled_at < ov.hold_s else math.inf
 
     def _recovering(self, planes: np.ndarray, p0: np.ndarray) -> np.ndarray:
         """``planes`` that a robot already too near an obstacle cell can satisfy.
@@ -305,50 +294,11 @@ class LocalPlanner:
         data.hard[j] = r < bar.hard_radius_m
         data.omega[j] = 0.0 if data.hard[j] else bar.c0 / (bar.c1 * r + bar.c2)
 
-    def _late_answer(self, now: float, reference: ReferencePath, result: NlpResult,
-                     relaxed: bool) -> Optional[tuple]:
-        """(answer, reference) of a solve that converged after the time limit, else None.
-
-        It is not driven now: the robot drove its fallback while it was solved, and the
-        neighbours moved. The next step warm-starts from it, and drives it if it is still
-        valid (``_late_rechecked``). Over ROS on a loaded machine, robots at rest whose
-        every answer came late were warm-started from braking instead, needed ~3x the
-        iterations, were late again and stood for good while the others moved.
-        """
-        cfg = self.config
-        if relaxed or not result.success or result.solve_time_s <= cfg.horizon.solve_time_limit_s:
-            return None
-        times = now + cfg.horizon.step_s * np.arange(cfg.horizon.matching_points + 1)
-        return LocalPlan(times, result.states, result.controls, SOLVED), reference
-
-    def _late_rechecked(self, now, state, reference, data, count, weight) -> Optional[LocalPlan]:
-        """The last late answer, started now, if the robot has not moved since it was asked
-        and it keeps clear of where the map and the chosen obstacles are now; else None.
-
-        A robot held at rest (it braked while the answer was late) is where the answer
-        starts, so the answer is as good a plan now as then, but for the obstacles' motion
-        in between: it is driven only if it intrudes into none of their discs (d0) nor
-        into the map, as the fallbacks are judged.
-        """
-        if self._late is None or self._late[1] is not reference:
-            return None
-        late = self._late[0]
-        q0 = late.states[0]
-        turned = abs((state[4] - q0[4] + np.pi) % (2 * np.pi) - np.pi)
-        if np.hypot(*(state[:2] - q0[:2])) > _SAME_POSE_M or turned > _SAME_HEADING_RAD \
-                or np.max(np.abs(state[2:4] - q0[2:4])) > _AT_REST_MPS:
-            return None
-        if np.max(np.abs(late.states[1:, 2:4])) > data.speed_cap + 1e-6:  # solved before the overload
-            return None
-        plan = LocalPlan(now + late.times - late.times[0], late.states, late.controls, SOLVED,
-                         reason="late answer, still clear", weight=weight)
-        return plan if self._intrusion(plan, data, count) == (0, 0) else None
-
     def _warm(self, now, state, times):
-        """Previous solution (or a late answer, see ``_late_answer``) at the new matching instants,
+        """Previous solution (or a late answer, see ``overload``) at the new matching instants,
         or a coasting roll-out."""
         n = self.config.horizon.matching_points
-        prev = self.previous if self._late is None else self._late[0]
+        prev = self.timing.warm_from(self.previous)
         if prev is not None and prev.times[0] <= now <= prev.end_time:
             u = prev.controls[np.minimum(np.searchsorted(prev.times, times[:-1], "right") - 1, n - 1)]
         else:

@@ -70,4 +70,4 @@ def test_a_robot_that_moved_meanwhile_solves_again_from_the_late_answer(always_l
 def test_an_answer_on_time_is_driven_and_no_late_answer_is_kept(config):
     planner = LocalPlanner(config, robot_id="r5")
     plan = planner.step(0.0, AT_REST, PATH)
-    assert plan.status == SOLVED and plan.reason == "" and planner._late is None
+    assert plan.status == SOLVED and plan.reason == "" and planner.timing.late is None
