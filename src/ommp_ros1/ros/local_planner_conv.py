@@ -77,9 +77,7 @@ def neighbour_obstacle(traj: LocalTrajectory, path_xy: Optional[np.ndarray], sta
         return ob
     stamp = msg.header.stamp.to_sec()
     if stamp - float(ob.times[0]) > _SOLVE_GAP_S:
-        xy = np.array([[msg.pose.x, msg.pose.y]] * 2, dtype=float)
-        return TrajectoryObstacle(ob.id, np.array([now, now + _STILL_S]), xy, ob.radius_m, ob.weight, None,
-                                  committed=False)
+        return _still_at(ob.id, msg, now, ob.radius_m, ob.weight)
     return TrajectoryObstacle(ob.id, ob.times, ob.xy, ob.radius_m, ob.weight, ob.path_xy, committed=False)
 
 
@@ -90,10 +88,13 @@ def state_only_obstacle(rid: str, state: tuple, now: float, radius_m: float) -> 
     Without it such a robot was invisible to the others, and one drove into it at its start.
     Its radius is this robot's (RobotState carries none).
     """
-    _, msg = state
+    return _still_at(rid, state[1], now, float(radius_m), state[1].weight)
+
+
+def _still_at(rid: str, msg: RobotState, now: float, radius_m: float, weight: float) -> TrajectoryObstacle:
+    """A robot off its plan as a disc standing at its state's pose for the next ``_STILL_S``."""
     xy = np.array([[msg.pose.x, msg.pose.y]] * 2, dtype=float)
-    return TrajectoryObstacle(rid, np.array([now, now + _STILL_S]), xy, float(radius_m), float(msg.weight), None,
-                              committed=False)
+    return TrajectoryObstacle(rid, np.array([now, now + _STILL_S]), xy, radius_m, weight, None, committed=False)
 
 
 def moving_obstacles(msg: MovingObstacleArray) -> List[TrajectoryObstacle]:
