@@ -32,6 +32,9 @@ def test_paper_values():
     ({"barrier": {"hard_radius_m": 9.0}}, "R_l"),
     ({"solver": {"name": "snopt"}}, "snopt.*valid: fatrop, ipopt"),
     ({"horizon": {"matching_points": 1}}, "matching_points"),
+    ({"overload": {"hold_s": 0.0}}, "overload: .*hold_s > 0"),
+    ({"overload": {"speed_mps": -1.0}}, "overload: speed_mps >= 0"),
+    ({"overload": {"window_solves": 20}}, "local_planner.overload: unknown key"),
 ])
 def test_bad_values_are_rejected(data, match):
     with pytest.raises(ConfigError, match=match):
