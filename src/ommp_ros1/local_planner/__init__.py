@@ -13,14 +13,14 @@ from __future__ import annotations
 
 from .config import LocalPlannerConfig
 from .controller import WheelCommandSource, braking_plan, fallback_plan, solve_state
-from .plan import BRAKING, EVADING, FALLBACK, SOLVED, LocalPlan
+from .plan import BRAKING, EVADING, FALLBACK, OVERDUE, SOLVED, LocalPlan
 from .planner import LocalPlanner
 from .priority import TrajectoryObstacle, outranks, planning_order
 from .reference import ReferencePath
 from .trigger import ReplanTrigger, prefer_new_path
 
 __all__ = [
-    "BRAKING", "EVADING", "FALLBACK", "SOLVED", "LocalPlan", "LocalPlanner", "LocalPlannerConfig",
+    "BRAKING", "EVADING", "FALLBACK", "OVERDUE", "SOLVED", "LocalPlan", "LocalPlanner", "LocalPlannerConfig",
     "ReferencePath", "ReplanTrigger", "TrajectoryObstacle", "WheelCommandSource", "solve_state",
     "braking_plan", "fallback_plan", "outranks", "planning_order", "prefer_new_path",
 ]

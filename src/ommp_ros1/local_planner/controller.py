@@ -11,7 +11,21 @@
   current plan (wheel speeds are linear between matching points, so this is
   exact), brakes on its own past the plan's end, and clamps every command to
   the speed limit and to the acceleration limit with respect to the previous
-  command (the diff_drive_controller ``SpeedLimiter`` safety net).
+  command (the diff_drive_controller ``SpeedLimiter`` safety net). On a wall
+  clock (``realtime``, the node) it also watches for an overdue plan (below).
+
+**Overdue plans** (beyond the paper, with ``overload``): over ROS on a busy
+machine a solve can take a second of wall time, and a robot went on driving
+its last plan at 2 m/s meanwhile, into shelf corners. When the plan followed
+is older than one solve period plus ``overload.stall_s``, the source slows the
+robot *along that plan's path* to ``overload.speed_mps``: it follows the plan
+on its own clock tau, which runs at k times real time, and commands k times the
+plan's speeds at tau (a differential drive whose wheel speeds are scaled
+together keeps its turning radius, so the path is the same), with k coming
+down at the acceleration limit. A fallback arriving meanwhile (the previous
+plan's rest) does not restart the plan's clock; a solved plan or a stop does.
+:meth:`WheelCommandSource.overdue_plan` is what the robot will do meanwhile,
+to publish to its neighbours.
 
 Braking scales both wheels by the same factor, so the robot keeps its turning
 radius while the faster wheel decelerates at ``a_lim``.
@@ -25,9 +39,11 @@ import numpy as np
 
 from .config import LocalPlannerConfig
 from .model import simulate
-from .plan import BRAKING, FALLBACK, LocalPlan
+from .plan import BRAKING, FALLBACK, OVERDUE, LocalPlan
 
 _SUBSTEPS = 10  # arc integration steps per matching interval
+_WARP_STEP_S = 0.01  # the overdue plan's clock is advanced in steps no longer than this [s] ...
+_FORECAST_STEP_S = 0.025  # ... and in the forecast of it, four per matching interval
 
 
 def brake_speeds(v0: np.ndarray, elapsed_s: np.ndarray, accel_mps2: float) -> np.ndarray:
@@ -121,15 +137,28 @@ class WheelCommandSource:
 
     Args:
         config: limits and rates.
+        realtime: plans come from solves on a wall clock (the node), so one can be
+            overdue; the simulator's lockstep plans never are.
     """
 
-    def __init__(self, config: LocalPlannerConfig) -> None:
+    def __init__(self, config: LocalPlannerConfig, realtime: bool = False) -> None:
         self.config = config
         self.plan: Optional[LocalPlan] = None
         self._last: Optional[Tuple[float, float, float]] = None  # (t, v_r, v_l)
+        ov = config.overload
+        self._overdue_s = 1.0 / config.horizon.solve_hz + ov.stall_s if realtime and ov.speed_mps > 0 else math.inf
+        # (plan, t, tau, k) while that plan is overdue: one tuple, replaced whole, since
+        # set_plan runs in the solve thread and command in the command thread
+        self._warp: Optional[tuple] = None
+        self._received: Optional[Tuple[LocalPlan, float]] = None  # the plan and when it came [s]
 
-    def set_plan(self, plan: LocalPlan) -> None:
-        """Follow ``plan`` from now on."""
+    def set_plan(self, plan: LocalPlan, at: Optional[float] = None) -> None:
+        """Follow ``plan`` from now on, ``at`` [s] (default: its start); a fallback while the
+        plan is overdue leaves the robot slowing along that plan (module doc)."""
+        warp = self._warp
+        if plan.status == FALLBACK and warp is not None and warp[0] is self.plan:
+            return
+        self._received = (plan, float(plan.times[0]) if at is None else float(at))
         self.plan = plan
 
     def current(self) -> Optional[np.ndarray]:
@@ -145,6 +174,16 @@ class WheelCommandSource:
         state[2:4] = v
         self.plan = braking_plan(now, state, self.config, reason)
 
+    def overdue(self, t: float) -> bool:
+        """Whether the plan followed at ``t`` [s] is overdue (module doc)."""
+        plan = self.plan
+        return plan is not None and t - self._since(plan) > self._overdue_s
+
+    def _since(self, plan: LocalPlan) -> float:
+        """When ``plan`` came [s] (a plan made by :meth:`stop` at its start)."""
+        received = self._received
+        return received[1] if received is not None and received[0] is plan else float(plan.times[0])
+
     def command(self, t: float) -> Tuple[float, float]:
         """(v_right, v_left) [m/s] to hold from time ``t`` [s], within the speed and acceleration limits.
 
@@ -157,11 +196,10 @@ class WheelCommandSource:
         t = t + 1.0 / self.config.horizon.control_hz
         if plan is None:
             want = np.zeros(2)
-        elif t <= plan.end_time:
-            want = np.array(plan.wheel_speeds(t))
+        elif t - self._since(plan) > self._overdue_s:
+            want = self._warped(plan, t)
         else:
-            v_end = np.array(plan.wheel_speeds(plan.end_time))
-            want = brake_speeds(v_end, np.array([t - plan.end_time]), self.config.limits.wheel_accel_mps2)[0]
+            want = self._speeds(plan, t)
         lim = self.config.limits
         low = -lim.wheel_speed_mps if lim.allow_reverse else 0.0
         want = np.clip(want, low, lim.wheel_speed_mps)
@@ -174,3 +212,72 @@ class WheelCommandSource:
             out = (0.0, 0.0)
         self._last = (t, out[0], out[1])
         return out
+
+    def overdue_plan(self, now: float, state: np.ndarray, reason: str = "") -> Optional[LocalPlan]:
+        """What the robot does from ``now`` on while its plan is overdue, starting at ``state``
+        [x, y, v_r, v_l, theta] (its odometry), over the horizon's matching instants; None when
+        the plan is not overdue."""
+        plan, warp = self.plan, self._warp
+        if plan is None or warp is None or warp[0] is not plan or not self.overdue(now):
+            return None
+        _, _, tau, k = warp
+        times = _knots(now, self.config)
+        speeds = np.empty((len(times), 2))
+        speeds[0] = self._warp_speeds(plan, tau, k)
+        for i in range(1, len(times)):
+            tau, k = self._advance(plan, tau, k, times[i] - times[i - 1], _FORECAST_STEP_S)
+            speeds[i] = self._warp_speeds(plan, tau, k)
+        q0 = np.array(state, dtype=float)
+        q0[2:4] = speeds[0]
+        return plan_from_speeds(times, q0, speeds, self.config, OVERDUE, reason or self.overdue_reason())
+
+    def overdue_reason(self) -> str:
+        """The state message while the plan is overdue."""
+        return f"solve overdue: slowing to {self.config.overload.speed_mps:g} m/s along the last plan"
+
+    def _speeds(self, plan: LocalPlan, t: float) -> np.ndarray:
+        """``plan``'s wheel speeds at ``t``, braking on past its end."""
+        if t <= plan.end_time:
+            return np.array(plan.wheel_speeds(t))
+        v_end = np.array(plan.wheel_speeds(plan.end_time))
+        return brake_speeds(v_end, np.array([t - plan.end_time]), self.config.limits.wheel_accel_mps2)[0]
+
+    def _warped(self, plan: LocalPlan, t: float) -> np.ndarray:
+        """The overdue ``plan``'s speeds at ``t`` on its slowed clock (module doc)."""
+        warp = self._warp
+        if warp is None or warp[0] is not plan:  # it became overdue at t_in: on time until then
+            t_in = self._since(plan) + self._overdue_s
+            warp = (plan, t_in, t_in, 1.0)
+        _, t_prev, tau, k = warp
+        tau, k = self._advance(plan, tau, k, max(t - t_prev, 0.0))
+        self._warp = (plan, t, tau, k)
+        return self._warp_speeds(plan, tau, k)
+
+    def _warp_speeds(self, plan: LocalPlan, tau: float, k: float) -> np.ndarray:
+        """k times the plan's speeds at tau; past its end, braking from k times its last speeds,
+        with tau - end the real time since (braking on the slowed clock would take 1 / k^2 longer)."""
+        if tau <= plan.end_time:
+            return k * np.array(plan.wheel_speeds(tau))
+        v_end = k * np.array(plan.wheel_speeds(plan.end_time))
+        return brake_speeds(v_end, np.array([tau - plan.end_time]), self.config.limits.wheel_accel_mps2)[0]
+
+    def _advance(self, plan: LocalPlan, tau: float, k: float, dt: float,
+                 max_step_s: float = _WARP_STEP_S) -> Tuple[float, float]:
+        """(tau, k) ``dt`` [s] later. Along the plan, k moves towards cap / |plan speed| (at most
+        1) such that the wheel speeds change at most at the acceleration limit, and tau runs at
+        k; past its end k stays and tau runs in real time (``_warp_speeds``)."""
+        cap, accel = self.config.overload.speed_mps, self.config.limits.wheel_accel_mps2
+        n = max(1, int(math.ceil(dt / max_step_s)))
+        h = dt / n
+        for _ in range(n):
+            if tau > plan.end_time:
+                tau += h
+                continue
+            v = float(np.max(np.abs(plan.wheel_speeds(tau))))
+            target = cap / v if v > cap else 1.0
+            step = accel * h / max(v, cap)
+            k += min(max(target - k, -step), step)
+            tau += k * h
+            if tau > plan.end_time:  # the rest of the step is braking, in real time
+                tau = plan.end_time + (tau - plan.end_time) / k
+        return tau, k
