@@ -7,6 +7,8 @@ uint8 SOLVED=0                  # a fresh solution of the NLP
 uint8 FALLBACK=1                # the previous solved plan's rest (the solve failed or was late)
 uint8 BRAKING=2                 # a controlled stop (no previous plan, or the fallback would collide)
 uint8 EVADING=3                 # a fresh solution of the relaxed NLP (barriers as penalties)
+uint8 OVERDUE=4                 # not a solve: while the next solve is overdue, the last plan slowed
+                                # (published at 10 Hz until a solve returns; solve figures zero)
 std_msgs/Header header          # frame_id: map; stamp: time origin of points[].t (the solve's start)
 string robot_id                 # the planning robot
 float64 weight                  # its priority weight: remaining path length [m]

@@ -150,7 +150,7 @@ else:
     ms = lambda q: "/".join(f"{q[k]:.1f}" for k in ("median", "p95", "max"))  # noqa: E731
     print(f"[demo] local solves: {solves['solves']}, {solves['within_period'] * 100:.2f} % within their "
           f"{solves['period_ms']:.0f} ms period ({solves['late']} late, {solves['missed_periods']} periods "
-          f"without a solve, {solves.get('reused_late', 0)} late answers re-checked and driven; target >= 99 %); NLP solve ms median/p95/max {ms(solves['solve_ms'])}, "
+          f"without a solve, {solves.get('reused_late', 0)} late answers re-checked and driven, {solves.get('overdue_forecasts', 0)} overdue forecasts; target >= 99 %); NLP solve ms median/p95/max {ms(solves['solve_ms'])}, "
           f"period start to publication {ms(solves['cycle_ms'])}; fallbacks {solves['fallbacks']} "
           f"({', '.join(f'{k} {n}' for k, n in solves['statuses'].items() if k != 'solved')})")
 EOF

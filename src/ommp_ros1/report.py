@@ -46,6 +46,7 @@ STALL_S = 10.0  # not arrived and not moved for this long at the end: a deadlock
 STALL_M = 0.05  # "not moved": less than this [m]
 ARRIVED = 3  # RobotState.ARRIVED
 PLAN_STATUS = ("solved", "fallback", "braking", "evading")  # LocalTrajectory.status 0, 1, 2, 3
+OVERDUE = 4  # LocalTrajectory.OVERDUE: a forecast while a solve is overdue, not a solve
 MSG_DIR = Path(__file__).resolve().parents[2] / "msg"
 
 
@@ -145,6 +146,7 @@ class RobotTrack:
     rates: Dict[str, List[Tuple[float, float]]] = field(default_factory=dict)  # rate_0x...: (t, Hz)
     # per solve: stamp [s], status, NLP wall [s], CPU [s], cycle [s], missed periods, period [s]
     solves: List[Tuple[float, int, float, float, float, int, float]] = field(default_factory=list)
+    overdue: List[float] = field(default_factory=list)  # stamps of OVERDUE forecasts (not solves)
 
 
 @dataclass
@@ -186,8 +188,11 @@ def _take(track: RobotTrack, kind: str, t: float, msg) -> None:
     elif kind == "local_trajectory":
         if msg.radius > 0.0:
             track.radius = float(msg.radius)
-        if hasattr(msg, "cycle_time"):  # absent from bags recorded before the solve figures
-            track.solves.append((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, int(msg.status),
+        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        if int(getattr(msg, "status", 0)) == OVERDUE:
+            track.overdue.append(stamp)
+        elif hasattr(msg, "cycle_time"):  # absent from bags recorded before the solve figures
+            track.solves.append((stamp, int(msg.status),
                                  msg.solve_time, msg.cpu_time, msg.cycle_time, int(msg.missed_periods),
                                  msg.period))
 
@@ -259,7 +264,8 @@ def solve_figures(data: BagData, start_s: float = -math.inf, end_s: float = math
     ``reused_late`` counts the periods that drove a late answer re-checked (solved, with
     no solve time): they are not on time.
     ``fallbacks`` counts plans not solved (fallback, braking, evading), ``statuses``
-    each kind; ``solve_ms`` is the NLP wall time, ``cpu_ms`` its CPU time, ``cycle_ms``
+    each kind; ``overdue_forecasts`` the trajectories published while a solve was
+    overdue (the last plan slowed; not solves); ``solve_ms`` is the NLP wall time, ``cpu_ms`` its CPU time, ``cycle_ms``
     the time from the period's scheduled start to publication. Fleet-wide figures,
     then ``robots`` per robot. None if the bag has no solve figures.
     """
@@ -269,6 +275,7 @@ def solve_figures(data: BagData, start_s: float = -math.inf, end_s: float = math
     rows = np.concatenate([r for r in per.values() if len(r)])
     out = {"period_ms": round(float(np.median(rows[:, 6])) * 1e3, 3), **_solve_block(rows)}
     out["statuses"] = {name: int((rows[:, 1] == k).sum()) for k, name in enumerate(PLAN_STATUS)}
+    out["overdue_forecasts"] = sum(1 for t in data.robots for s in t.overdue if start_s <= s <= end_s)
     out["robots"] = {rid: _solve_block(r) for rid, r in per.items() if len(r)}
     return out
 

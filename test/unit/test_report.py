@@ -346,3 +346,16 @@ def test_a_late_answer_driven_a_period_later_is_not_an_on_time_solve():
     block = _solve_block(rows)
     assert (block["solves"], block["late"], block["reused_late"]) == (4, 1, 1)
     assert block["within_period"] == pytest.approx(2 / 4)
+
+
+def test_overdue_forecasts_are_counted_apart_from_the_solves():
+    """While a solve is overdue the node publishes the slowed plan (OVERDUE) at 10 Hz: not a solve,
+    so it must neither raise nor lower the share of solves within their period."""
+    from ommp_ros1.report import BagData, RobotTrack, _take, solve_figures
+    track = RobotTrack("r0")
+    _take(track, "local_trajectory", 0.0, _trajectory(0.0, "r0", 0.3, (0, 0.004, 0.005, 0)))
+    _take(track, "local_trajectory", 0.2, _trajectory(0.2, "r0", 0.3, (4, 0.0, 0.0, 0)))
+    _take(track, "local_trajectory", 0.3, _trajectory(0.3, "r0", 0.3, (1, 0.3, 0.31, 5)))
+    figures = solve_figures(BagData("x.bag", "/", [track], None, 0.0, 1.0))
+    assert (figures["solves"], figures["overdue_forecasts"], figures["late"]) == (2, 1, 1)
+    assert figures["within_period"] == pytest.approx(1 / 7, abs=1e-5)

@@ -109,7 +109,8 @@ def moving_obstacles(msg: MovingObstacleArray) -> List[TrajectoryObstacle]:
 
 
 _STATUS = {"solved": LocalTrajectory.SOLVED, "fallback": LocalTrajectory.FALLBACK,
-           "braking": LocalTrajectory.BRAKING, "evading": LocalTrajectory.EVADING}
+           "braking": LocalTrajectory.BRAKING, "evading": LocalTrajectory.EVADING,
+           "overdue": LocalTrajectory.OVERDUE}
 
 
 def plan_status(status: str) -> int:

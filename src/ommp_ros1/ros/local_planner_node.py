@@ -23,7 +23,8 @@ Priority beyond the paper: a neighbour that is not on a solved plan (its state i
 Publishes: ``local_trajectory`` (LocalTrajectory, 20 Hz, with the solve's figures: status,
     solver, NLP wall and CPU time, and the period's: ``cycle_time`` from the period's
     scheduled start to publication, ``missed_periods`` without a solve; see PeriodClock),
-    ``state`` (RobotState, 20 Hz, and at least every 0.1 s while a solve runs long),
+    ``state`` (RobotState, 20 Hz, and at least every 0.1 s while a solve runs long; while it is
+    overdue, with a trajectory of status OVERDUE: the last plan slowed, see controller),
     ``replan_request`` (ReplanRequest, when the trigger rises), ``wheel_cmd``
     (WheelCommand, 200 Hz). A bad configuration ends the node with a fatal log and
     exit status 1; a bad input message is logged (throttled) and the robot stops.
@@ -35,6 +36,7 @@ from __future__ import annotations
 import threading
 import time
 import warnings
+from dataclasses import replace
 from typing import Dict, Optional
 
 import numpy as np
@@ -129,12 +131,13 @@ class LocalPlannerNode:
         self.subs: Dict[str, list] = {}
         self.obstacles: list = []
         self.planner = LocalPlanner(config, None, self.robot_id)
-        self.source = WheelCommandSource(config)
+        self.source = WheelCommandSource(config, realtime=True)
         self.stopped_reason = ""
         self.map_pending = ""  # why there is no planner for the received map yet ('' = none pending)
         self.replan_sent = (-1, -float("inf"))  # (path revision, time [s]) of the last request
         self.last_state: Optional[RobotState] = None
         self.last_state_at = -float("inf")  # time.monotonic() of its publication
+        self.last_traj_at = -float("inf")  # time.monotonic() of the last local_trajectory
         self.clock = PeriodClock(1.0 / config.horizon.solve_hz)
         self.pub_traj = rospy.Publisher("local_trajectory", LocalTrajectory, queue_size=1)
         self.pub_state = rospy.Publisher("state", RobotState, queue_size=1)
@@ -288,11 +291,15 @@ class LocalPlannerNode:
             rospy.logwarn_throttle(2.0, "local_planner %s: %s", self.robot_id, err)
             return
         self.stopped_reason = ""
-        self.source.set_plan(plan)
+        self.source.set_plan(plan, rospy.get_time())
+        slowed = self._slowed() if self.source.plan is not plan else None
+        if slowed is not None:  # a fallback while the last plan is overdue: the robot slows along that
+            plan = replace(plan, times=slowed.times, states=slowed.states, controls=slowed.controls,
+                           reason=f"{plan.reason}; {slowed.reason}" if plan.reason else slowed.reason)
         msg = plan_to_msg(plan, self.robot_id, self.config.model.robot_radius_m, self.frame_id)
         msg.period, msg.missed_periods = self.clock.period, self.clock.take_missed()
         msg.cycle_time = time.monotonic() - due  # the plan is out now: what its neighbours wait for
-        self.pub_traj.publish(msg)
+        self._send_traj(msg)
         self.publish_state(state, plan.weight, plan.replan, self.status_of(plan, state, reference), plan.reason)
         if plan.replan and path is not None and self._may_ask(path.revision, now):
             self.replan_sent = (path.revision, now)
@@ -338,8 +345,22 @@ class LocalPlannerNode:
             self.last_state, self.last_state_at = msg, time.monotonic()
         self.pub_state.publish(msg)
 
+    def _send_traj(self, msg: LocalTrajectory) -> None:
+        self.last_traj_at = time.monotonic()
+        self.pub_traj.publish(msg)
+
+    def _slowed(self):
+        """What the robot does while its plan is overdue, from its newest odometry (None if it is not)."""
+        now = rospy.get_time()
+        with self.lock:
+            state, age = self.state, now - self.odom_stamp
+        if state is None or not self.source.overdue(now):
+            return None
+        return self.source.overdue_plan(now, solve_state(state, age, self.source.current(), self.config))
+
     def heartbeat(self, _event=None) -> None:
-        """Re-publish the last state at the odometry's pose when no solve has for a while.
+        """Re-publish the last state at the odometry's pose when no solve has for a while; while
+        the plan is overdue, also the trajectory the robot slows along (status OVERDUE).
 
         A solve can take several periods on a loaded machine, and a state silent for the
         global planner's ~state_timeout made this robot "unresponsive" to everyone: its
@@ -347,6 +368,14 @@ class LocalPlannerNode:
         """
         with self.lock:
             last, at, state = self.last_state, self.last_state_at, self.state
+        slowed = self._slowed() if last is not None else None
+        if slowed is not None and time.monotonic() - self.last_traj_at > self.HEARTBEAT_S:
+            msg = plan_to_msg(replace(slowed, weight=last.weight), self.robot_id,
+                              self.config.model.robot_radius_m, self.frame_id)
+            msg.period = self.clock.period
+            self._send_traj(msg)
+            self.publish_state(state, last.weight, last.replan, RobotState.STOPPED, slowed.reason)
+            return
         if last is not None and state is not None and time.monotonic() - at > self.HEARTBEAT_S:
             msg = RobotState(robot_id=last.robot_id, weight=last.weight, replan=last.replan,
                              status=last.status, message=last.message)
