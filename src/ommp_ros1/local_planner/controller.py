@@ -180,9 +180,9 @@ class WheelCommandSource:
         return plan is not None and t - self._since(plan) > self._overdue_s
 
     def _since(self, plan: LocalPlan) -> float:
-        """When ``plan`` came [s] (a plan made by :meth:`stop` at its start)."""
+        """When ``plan`` came [s]; a stop (:meth:`stop`) never becomes overdue: no solve is awaited."""
         received = self._received
-        return received[1] if received is not None and received[0] is plan else float(plan.times[0])
+        return received[1] if received is not None and received[0] is plan else math.inf
 
     def command(self, t: float) -> Tuple[float, float]:
         """(v_right, v_left) [m/s] to hold from time ``t`` [s], within the speed and acceleration limits.

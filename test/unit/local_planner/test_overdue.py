@@ -128,3 +128,12 @@ def test_the_forecast_brakes_past_the_plans_end(realtime, config):
     forecast = realtime.overdue_plan(0.5, states[-1])
     assert np.all(forecast.states[-1, 2:4] == pytest.approx(0.0, abs=1e-9))
     assert forecast.status == OVERDUE and realtime.plan.status == SOLVED != FALLBACK
+
+
+def test_a_stop_is_never_overdue(realtime, config):
+    """Stale inputs or a map still loading: the robot brakes on purpose, and no solve is awaited."""
+    realtime.set_plan(_curve(config))
+    realtime.command(0.0)
+    realtime.stop(0.05, "odometry stale")
+    _drive(realtime, np.zeros(5), 0.05, 3.0, config)
+    assert not realtime.overdue(3.0) and realtime.overdue_plan(3.0, np.zeros(5)) is None
