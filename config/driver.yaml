@@ -16,6 +16,7 @@ cmd_timeout_s: 0.1           # no wheel command -> zero-speed frames
 feedback_timeout_s: 0.2      # no 0x221 -> fault
 enable_period_s: 0.1         # 0x421 re-send while the base is not in CAN mode
 odometry_source: motion_state  # or odometer (0x311)
+odometry_gap_s: 1.0          # 0x221 gaps up to this long are bridged (mean of the speeds at both ends)
 error_layout: sdk            # or early (2020 Scout V2 firmware), hunter
 shutdown_zero_frames: 3
 timing_samples: 0

@@ -133,6 +133,11 @@ class DriverConfig:
         enable_period_s: 0x421 re-send period while the base is not in CAN mode [s].
         odometry_source: ``motion_state`` (integrate 0x221, like the vendor nodes) or
             ``odometer`` (differences of the cumulative 0x311 wheel distances).
+        odometry_gap_s: 0x221 reports up to this far apart are bridged by the mean of
+            their speeds; a longer gap counts only this long [s]. Capped at
+            ``feedback_timeout_s`` (0.2 s), a fake base starved for 0.8 s on a loaded
+            machine left odometry 0.9 m behind the base, and its planner drove it into
+            another robot it thought 0.9 m further away.
         error_layout: 0x211 error-bit layout for words (``sdk``, ``early``, ``hunter``).
         shutdown_zero_frames: zero-speed frames sent on shutdown before standby.
         timing_samples: latency / period samples kept for the benchmark (0 = none).
@@ -151,6 +156,7 @@ class DriverConfig:
     feedback_timeout_s: float = 0.2
     enable_period_s: float = 0.1
     odometry_source: str = "motion_state"
+    odometry_gap_s: float = 1.0
     error_layout: str = "sdk"
     shutdown_zero_frames: int = 3
     timing_samples: int = 0
@@ -163,7 +169,8 @@ class DriverConfig:
             raise ValueError(f"odometry_source must be motion_state or odometer, got {self.odometry_source!r}")
         if self.error_layout not in ("sdk", "early", "hunter"):
             raise ValueError(f"error_layout must be sdk, early or hunter, got {self.error_layout!r}")
-        for name in ("command_rate_hz", "cmd_timeout_s", "feedback_timeout_s", "enable_period_s"):
+        for name in ("command_rate_hz", "cmd_timeout_s", "feedback_timeout_s", "enable_period_s",
+                     "odometry_gap_s"):
             _positive(name, getattr(self, name))
         for name in ("track_m", "max_linear_mps", "max_angular_radps"):
             if getattr(self, name) is not None:

@@ -448,10 +448,11 @@ class BaseDriver:
         if self._last_motion is not None and self._cfg.odometry_source == "motion_state":
             # The frames' own timestamps (kernel, broker or sender) give the interval, so
             # frames that our thread reads late and bunched still integrate right; the
-            # arrival times are the fallback. Capped, so a gap is not bridged blindly.
+            # arrival times are the fallback. A gap (lost frames, a starved sender) is bridged
+            # up to odometry_gap_s: the base drove on meanwhile.
             previous = self._last_motion_stamp or 0.0
             dt = wall - previous if stamp > 0 and previous > 0 and wall > previous else now - self._last_motion
-            dt = min(dt, self._cfg.feedback_timeout_s)
+            dt = min(dt, self._cfg.odometry_gap_s)
             # trapezoid: the speed ramps between two reports
             self._odom.add_twist(0.5 * (msg.linear + self._twist[0]), 0.5 * (msg.angular + self._twist[1]), dt)
         self._last_motion = now

@@ -236,6 +236,16 @@ def test_a_late_odometer_frame_counts_its_distance(make_bus):
         assert driver.odometry().pose.x == pytest.approx(1.08, abs=1e-9)
 
 
+def test_a_gap_in_motion_feedback_is_bridged(make_bus):
+    """0x221 0.8 s apart at 1.75 m/s (the sender starved): the base drove 1.4 m meanwhile."""
+    with BaseDriver(make_bus(), DriverConfig()) as driver:
+        for stamp in (100.0, 100.02, 100.82, 100.84):
+            driver._apply(fr.MotionState(1.75, 0.0), time.perf_counter(), stamp)
+        assert driver.odometry().pose.x == pytest.approx(1.75 * 0.84, abs=1e-9)
+        driver._apply(fr.MotionState(1.75, 0.0), time.perf_counter(), 102.84)  # 2 s: only 1 s counts
+        assert driver.odometry().pose.x == pytest.approx(1.75 * 1.84, abs=1e-9)
+
+
 def test_a_feedback_fault_keeps_the_odometer_distance(make_bus):
     """Late feedback faults the driver; the distance driven meanwhile still counts when it resumes."""
     config = DriverConfig(odometry_source="odometer")
