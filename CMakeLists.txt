@@ -48,7 +48,7 @@ install(FILES drivers/agilex_v2.dbc
   DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/drivers
 )
 # CAN bring-up scripts: `rosrun ommp_ros1 bringup_can0.sh` on an installed robot.
-install(PROGRAMS drivers/bringup_can0.sh drivers/bringup_vcan0.sh
+install(PROGRAMS drivers/bringup_can0.sh drivers/bringup_vcan0.sh nodes/nice_group
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
 )
 

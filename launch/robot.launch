@@ -26,7 +26,7 @@
   <arg name="move_base" default="true" doc="serve move_base_msgs/MoveBaseAction on move_base"/>
   <arg name="local_planner" default="true" doc="false: drive wheel_cmd yourself (tests, teleoperation)"/>
   <arg name="output" default="log" doc="screen or log"/>
-  <arg name="planner_prefix" default="" doc="launch-prefix of the local planner (fleet simulations: nice -n 10)"/>
+  <arg name="planner_prefix" default="" doc="launch-prefix of the local planner (fleet simulations: nice_group 10, i.e. nice -n 10 with its scheduler group)"/>
 
   <group ns="$(arg id)">
     <node if="$(arg local_planner)" pkg="ommp_ros1" type="local_planner" name="local_planner"

@@ -4,7 +4,7 @@
 #   scripts/demo.sh [SCENARIO] [ROBOTS] [RVIZ]
 #
 # A private master on a free port; fleet.launch with the map, the global planner, one local
-# planner, base driver and fake base per robot on the loopback CAN bus, fleet_viz and a bag of
+# planner, base driver and fake base per robot on the loopback CAN bus, fleet_viz (RVIZ=1) and a bag of
 # the fleet's topics; until every robot reports ARRIVED or DEMO_TIME_LIMIT seconds (default 300)
 # pass after every robot is up (robots may take DEMO_START_LIMIT s, default 900, to come up). Then the fleet is stopped, `python -m ommp_ros1 report` turns the bag into
 # trajectories.csv, summary.json and plots, and the summary is printed. Everything stays in
@@ -44,9 +44,11 @@ ids=$(cat "$out/robots.txt")
 
 gui=false
 [ "$rviz" = 1 ] && [ -n "${DISPLAY:-}" ] && gui=true
+viz=false  # fleet_viz only for rviz: headless, nobody reads its markers, and it took 0.17 of a core
+[ "$rviz" = 1 ] && viz=true
 say "$scenario with $robots robots ($ids); master $ROS_MASTER_URI; output $out"
 roslaunch -p "$port" ommp_ros1 fleet.launch scenario:="$scenario" robots:="$robots" \
-  can_port:="$can_port" record:="$out/fleet.bag" rviz:="$gui" startup_timeout:=600 \
+  can_port:="$can_port" record:="$out/fleet.bag" rviz:="$gui" viz:="$viz" startup_timeout:=600 \
   > "$out/launch.log" 2>&1 &
 launch=$!
 stop_fleet() {

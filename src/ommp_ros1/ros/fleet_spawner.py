@@ -27,8 +27,9 @@ Parameters:
     ~fake_fleet (bool, true): with robot_args sim, all fake bases run in one ``fake_fleet``
         process (half the CPU of a ``fake_base`` node per robot); false: one per robot.
     ~sim_nice (int, 10): with robot_args sim, the local planners and the bag recorder run at
-        this niceness, so the simulated bases and their drivers (hardware on a real robot) are
-        not starved when the planners overload the machine (0 = as started).
+        this niceness, their scheduler groups too (``nice_prefix``), so the simulated bases and
+        their drivers (hardware on a real robot) are not starved when the planners overload the
+        machine (0 = as started).
     ~record (str, ""): a bag file to record the fleet's topics to (RECORDED_TOPICS).
 Publishes:
     /diagnostics (diagnostic_msgs/DiagnosticArray): one status per robot, 1 Hz.
@@ -223,6 +224,20 @@ class FleetWatch(roslaunch.pmon.ProcessListener):
         return array
 
 
+def nice_prefix(nice: int) -> str:
+    """The launch-prefix running a node at niceness ``nice`` ('' for 0), its scheduler group
+    included (``nodes/nice_group``: with autogroup scheduling ``nice`` alone does not lower a
+    roslaunch node's share); ``nice -n`` if the helper cannot be found."""
+    if not nice:
+        return ""
+    helper = Path(__file__).resolve().parents[3] / "nodes" / "nice_group"
+    if not helper.is_file():
+        import roslib.packages
+        found = roslib.packages.find_resource("ommp_ros1", "nice_group")
+        helper = Path(found[0]) if found else None
+    return f"{helper} {int(nice)}" if helper is not None else f"nice -n {int(nice)}"
+
+
 def _default_launch() -> str:
     here = Path(__file__).resolve().parents[3] / "launch" / "robot.launch"
     if here.is_file():
@@ -325,10 +340,9 @@ def main() -> None:
     extra = dict(rospy.get_param("~robot_args", {}) or {})
     if extra.get("sim") and rospy.get_param("~fake_fleet", True) and rospy.get_param("~spawn_robots", True):
         extra.setdefault("fake_base", False)  # the fleet's bases in one fake_fleet process
-    nice = int(rospy.get_param("~sim_nice", 10)) if extra.get("sim") else 0
-    nice_prefix = f"nice -n {nice}" if nice else ""
-    if nice_prefix:
-        extra.setdefault("planner_prefix", nice_prefix)
+    prefix = nice_prefix(int(rospy.get_param("~sim_nice", 10)) if extra.get("sim") else 0)
+    if prefix:
+        extra.setdefault("planner_prefix", prefix)
     timeout_s = float(rospy.get_param("~startup_timeout_s", 60.0))
     namespace = rospy.get_namespace()
     ids = [r.id for r in robots]
@@ -338,7 +352,7 @@ def main() -> None:
                              **extra}) for r in robots]
     if not rospy.get_param("~spawn_robots", True):
         xml = []  # a lab host: each robot runs robot.launch on its own computer
-    xml = _fleet_nodes(robots, radius, namespace, extra, nice_prefix) + xml
+    xml = _fleet_nodes(robots, radius, namespace, extra, prefix) + xml
     if rospy.get_param("~precompile", True) and extra.get("local_planner", True):
         config_path = extra.get("local_planner_config") or str(Path(launch_file).parents[1] / "config"
                                                                / "local_planner.yaml")

@@ -1,12 +1,15 @@
 """fleet_spawner's launch XML: the fleet's fake bases in one fake_fleet node (roslaunch parses it)."""
 from __future__ import annotations
 
+import os
+import subprocess
+
 import pytest
 
 roslaunch = pytest.importorskip("roslaunch")
 
 from ommp_ros1.geometry import Pose2D  # noqa: E402
-from ommp_ros1.ros.fleet_spawner import fake_fleet_xml  # noqa: E402
+from ommp_ros1.ros.fleet_spawner import fake_fleet_xml, nice_prefix  # noqa: E402
 from ommp_ros1.scenario import RobotSpec  # noqa: E402
 
 
@@ -34,3 +37,17 @@ def test_one_node_serves_every_robot_on_its_namespaced_channel(tmp_path):
     assert bus == {"interface": "socketcand", "host": "127.0.0.1", "port": 29611}
     assert params["/fa/fake_fleet/fake_base/model"] == "tracer"
     assert params["/fa/fake_fleet/fake_base/sim_rate_hz"] == 200.0
+
+
+def test_the_nice_prefix_lowers_the_scheduler_group_too(tmp_path):
+    """roslaunch gives each node its own session, i.e. its own autogroup: the prefix must set the
+    group's nice, or a niced planner still gets as much CPU as the fake fleet of all the bases."""
+    assert nice_prefix(0) == ""
+    prefix = nice_prefix(7).split()
+    assert prefix[0].endswith("nodes/nice_group") and prefix[1] == "7"
+    probe = "import os; print(os.nice(0)); print(open('/proc/self/autogroup').read().split()[-1])"
+    out = subprocess.run(["setsid", *prefix, "python3", "-c", probe], capture_output=True, text=True,
+                         check=True).stdout.split()
+    assert out[0] == "7"
+    if os.path.exists("/proc/self/autogroup"):
+        assert out[1] == "7"
