@@ -139,7 +139,7 @@ class BaseDriver:
         self._last_motion: Optional[float] = None
         self._last_motion_stamp: Optional[float] = None
         self._twist = (0.0, 0.0)
-        self._last_wheels_at: Optional[float] = None
+        self._last_wheels_at: Optional[Tuple[float, float]] = None  # (stamp, arrival) [s]
         # a larger 0x311 step than the base can drive between two feedback frames is a glitch
         self._odom = Odometry(self._base.track_m,
                               max_step_m=self._base.max_linear_mps * config.feedback_timeout_s)
@@ -435,12 +435,14 @@ class BaseDriver:
         """The largest 0x311 step [m] the base can have driven since the previous reading.
 
         Frames that arrive late (a loaded machine, a busy bus) carry more distance;
-        a fixed bound took them for counter resets and lost it. Beyond this bound
-        the step is a reset (reboot) or a glitch.
+        a fixed bound took them for counter resets and lost it. The gap is the longer
+        of the frames' stamps and their arrivals here: a starved stamper (the loopback
+        broker) bunches the stamps of frames sent far apart, and one such step lost
+        0.9 m in an 8-robot demo. Beyond this bound the step is a reset (reboot) or a glitch.
         """
         when = stamp if stamp > 0 else now
-        last, self._last_wheels_at = self._last_wheels_at, when
-        gap = max(when - last, 0.0) if last is not None else 0.0
+        last, self._last_wheels_at = self._last_wheels_at, (when, now)
+        gap = max(when - last[0], now - last[1], 0.0) if last is not None else 0.0
         return self._base.max_linear_mps * (gap + self._cfg.feedback_timeout_s)
 
     def _on_motion_state(self, msg: fr.MotionState, now: float, stamp: float) -> None:

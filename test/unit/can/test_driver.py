@@ -236,6 +236,17 @@ def test_a_late_odometer_frame_counts_its_distance(make_bus):
         assert driver.odometry().pose.x == pytest.approx(1.08, abs=1e-9)
 
 
+def test_an_odometer_step_counts_when_its_stamps_were_bunched(make_bus):
+    """The broker stamps frames as it forwards them; starved, it stamped two 0x311 sent 0.6 s
+    apart 10 ms apart. The 1.2 m between them arrived 0.6 s apart here: motion, not a reset."""
+    with BaseDriver(make_bus(), DriverConfig(odometry_source="odometer")) as driver:
+        t0 = time.perf_counter()
+        driver._apply(fr.Odometry(left=5.0, right=5.0), t0, 100.0)
+        driver._apply(fr.Odometry(left=6.2, right=6.2), t0 + 0.6, 100.01)
+        assert driver.odometry().pose.x == pytest.approx(1.2, abs=1e-9)
+        assert driver.status().counts["odometer_resets"] == 0
+
+
 def test_a_gap_in_motion_feedback_is_bridged(make_bus):
     """0x221 0.8 s apart at 1.75 m/s (the sender starved): the base drove 1.4 m meanwhile."""
     with BaseDriver(make_bus(), DriverConfig()) as driver:
