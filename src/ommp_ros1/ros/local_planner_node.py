@@ -9,6 +9,8 @@ Parameters (private):
         odometry or global path -> controlled stop, state STOPPED with the reason.
     ~replan_cooldown (float, 2 s): while the replan flag stays up, a new request at
         most this often (the first goes out when it rises or the path changed).
+    ~wait_for_map (bool, true): no solve before ``../map`` has arrived and its NLP is
+        ready (false: plan in open space until a map comes, as the rostest without one).
 Subscribes: ``odom`` (nav_msgs/Odometry), ``weighted_path`` (WeightedPath),
     ``neighbours`` (NeighbourSet), for each neighbour ``../<id>/local_trajectory``
     (LocalTrajectory), ``../<id>/weighted_path`` and ``../<id>/state`` (RobotState),
@@ -133,7 +135,10 @@ class LocalPlannerNode:
         self.planner = LocalPlanner(config, None, self.robot_id)
         self.source = WheelCommandSource(config, realtime=True)
         self.stopped_reason = ""
-        self.map_pending = ""  # why there is no planner for the received map yet ('' = none pending)
+        # Why there is no planner for the map yet ('' = none pending). A robot that solved before
+        # its map arrived ignored the walls and compiled the map-less NLP in its timer, which
+        # froze the node for a minute while its neighbours could not hear it.
+        self.map_pending = f"waiting for {self.parent}map" if rospy.get_param("~wait_for_map", True) else ""
         self.replan_sent = (-1, -float("inf"))  # (path revision, time [s]) of the last request
         self.last_state: Optional[RobotState] = None
         self.last_state_at = -float("inf")  # time.monotonic() of its publication
