@@ -14,7 +14,10 @@ not a blocker either: at start-up every local planner is IDLE, then STOPPED
 while it prepares its NLP (minutes on a cold solver cache), and may fall silent
 for a moment; closing it then would reroute the others round its start for good.
 (A robot that dies before it ever moved is still published on
-``unresponsive_robots``, so the local planners avoid it.)
+``unresponsive_robots``, so the local planners avoid it; so is one never heard
+from at all, at its start pose (:meth:`BlockerTracker.expect`): a local planner
+whose process froze before its first state was invisible to the robots driving
+through its start.)
 
 ``BlockerTracker`` is fed by the node's callbacks (any thread) and queried by
 its timer; time is the caller's clock [s], positions are map-frame [m].
@@ -78,6 +81,14 @@ class BlockerTracker:
             started = status == "moving" or (last is not None and last.started)
             self._seen[robot] = _Seen(now_s, (float(xy[0]), float(xy[1])), status, since, started)
 
+    def expect(self, robot: str, start_xy: XY, now_s: float) -> None:
+        """A robot of the fleet, standing at ``start_xy`` [m] until it says otherwise; unresponsive
+        once ``state_timeout_s`` has passed after ``now_s`` [s] without its first state."""
+        with self._lock:
+            if robot not in self._seen:
+                self._seen[robot] = _Seen(float(now_s), (float(start_xy[0]), float(start_xy[1])), "unheard",
+                                          float(now_s), False)
+
     def observe_odometry(self, robot: str, xy: XY) -> None:
         """Record where a robot's base driver says it is, in the map frame [m]."""
         with self._lock:
@@ -89,7 +100,7 @@ class BlockerTracker:
             self._odom.pop(robot, None)
 
     def unresponsive(self, now_s: float) -> List[Blocker]:
-        """Robots that once published a state and have not for ``state_timeout_s``, by id."""
+        """Robots expected or heard from that have not published a state for ``state_timeout_s``, by id."""
         with self._lock:
             return [Blocker(rid, self._odom.get(rid, seen.xy), "unresponsive", seen.received_s)
                     for rid, seen in sorted(self._seen.items())

@@ -11,7 +11,8 @@ Parameters:
     ~neighbour_rate (float, 10.0 Hz): how often the neighbour sets are published.
     ~v_ref (float, 0.5 m/s): speed of the travel-time choice before a robot has moved.
     ~state_timeout (float, 1.0 s): a robot whose ``state`` is older than this (its
-        local planner died) is published on ``unresponsive_robots``.
+        local planner died), or that has published none this long after the node
+        started, is published on ``unresponsive_robots``.
 Robots that will not move -- unresponsive ones, and robots whose state has been
     STOPPED or FAILED for ``planner/replan/blocked_after_s`` -- are closed discs in
     every other robot's replans (whatever the request's regions: a local planner
@@ -33,8 +34,8 @@ Publishes (per robot id): ``<id>/global_path`` (nav_msgs/Path, latched),
     ``<id>/weighted_path`` (WeightedPath, latched), ``<id>/planner_status``
     (PlannerStatus, latched), ``<id>/neighbours`` (NeighbourSet); and for the fleet
     ``unresponsive_robots`` (MovingObstacleArray, with the neighbour sets): every
-    robot that once published ``state`` and stopped doing so, as a still disc at
-    its odometry pose. Its local planner no longer publishes a trajectory, so the
+    robot whose ``state`` is older than ~state_timeout, or that has not published
+    one yet, as a still disc at its odometry pose (or its start pose). Its local planner no longer publishes a trajectory, so the
     robots near it would otherwise see nothing, or only where it meant to go;
     every local planner treats these as higher priority (never ignored).
 Planning runs in ``FleetService``'s worker thread, so state callbacks and the
@@ -137,6 +138,8 @@ class GlobalPlannerNode:
         self.state_timeout = float(rospy.get_param("~state_timeout", 1.0))
         self._start = {str(r.id): (float(r.start.x), float(r.start.y), float(r.start.yaw)) for r in robots}
         self.tracker = BlockerTracker(self.state_timeout, config.replan.blocked_after_s)
+        for rid, (x, y, _) in self._start.items():
+            self.tracker.expect(rid, (x, y), rospy.get_time())
         self.pub_unresponsive = rospy.Publisher("unresponsive_robots", MovingObstacleArray, queue_size=1)
         self._replanned: Dict[str, bool] = {}
         self._odom_subs: Dict[str, rospy.Subscriber] = {}

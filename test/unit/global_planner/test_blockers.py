@@ -49,6 +49,21 @@ def test_tracker_a_robot_that_never_moved_is_starting_up_not_blocking():
     assert [(b.robot, b.xy) for b in t.blockers(75.0)] == [("d", (4.5, 4.0))]
 
 
+def test_tracker_a_robot_never_heard_from_is_a_still_disc_at_its_start_not_a_blocker():
+    t = BlockerTracker(state_timeout_s=0.5, blocked_after_s=3.0)
+    t.expect("f", (6.0, 1.0), 0.0)
+    t.expect("g", (7.0, 1.0), 0.0)
+    assert t.unresponsive(0.4) == []  # the node has just started: give them the timeout
+    t.observe_state("g", (7.1, 1.0), "stopped", 0.45)
+    t.expect("g", (7.0, 1.0), 0.5)  # expecting again never overrides what a robot said
+    t.observe_odometry("f", (6.2, 1.0))
+    assert [(b.robot, b.xy, b.reason) for b in t.unresponsive(0.9)] == [("f", (6.2, 1.0), "unresponsive")]
+    assert t.blockers(60.0) == []  # never moved: the others are not rerouted round its start
+    assert t.status("f") == "unheard"
+    t.observe_state("f", (6.2, 1.0), "idle", 61.0)  # its planner came up at last
+    assert "f" not in [b.robot for b in t.unresponsive(61.2)]
+
+
 @pytest.fixture
 def fleet():
     with planned_fleet(ROBOTS) as service:
