@@ -7,7 +7,11 @@ Parameters:
     ~planner (dict): ``GlobalPlannerConfig`` (config/global_planner.yaml); the
         robot radius defaults to the robots file's.
     ~frame_id (str, "map"): frame of the published paths.
-    ~rebroadcast_rate (float, 1.0 Hz): how often every path is published again.
+    ~rebroadcast_rate (float, 0 Hz = never): how often every path is published again.
+        The path topics are latched, so a late subscriber gets them anyway; at 1 Hz
+        (the old default) deserialising the neighbours' ~500-pose paths was a quarter
+        of each local planner's CPU in an 8-robot fleet. The local planners take the
+        10 Hz neighbour sets as the sign that this node is alive.
     ~neighbour_rate (float, 10.0 Hz): how often the neighbour sets are published.
     ~v_ref (float, 0.5 m/s): speed of the travel-time choice before a robot has moved.
     ~state_timeout (float, 1.0 s): a robot whose ``state`` is older than this (its
@@ -35,8 +39,9 @@ Publishes (per robot id): ``<id>/global_path`` (nav_msgs/Path, latched),
     (PlannerStatus, latched), ``<id>/neighbours`` (NeighbourSet); and for the fleet
     ``unresponsive_robots`` (MovingObstacleArray, with the neighbour sets): every
     robot whose ``state`` is older than ~state_timeout, or that has not published
-    one yet, as a still disc at its odometry pose (or its start pose). Its local planner no longer publishes a trajectory, so the
-    robots near it would otherwise see nothing, or only where it meant to go;
+    one yet, as a still disc at its odometry pose (or its start pose). Its local
+    planner publishes no trajectory, so the robots near it would otherwise see
+    nothing, or only where it meant to go;
     every local planner treats these as higher priority (never ignored).
 Planning runs in ``FleetService``'s worker thread, so state callbacks and the
 neighbour timer never wait for it. A robot that cannot be planned gets a status
@@ -162,8 +167,9 @@ class GlobalPlannerNode:
         self.service.plan_all()
         rospy.Timer(rospy.Duration(1.0 / float(rospy.get_param("~neighbour_rate", 10.0))),
                     self._publish_neighbours)
-        rospy.Timer(rospy.Duration(1.0 / float(rospy.get_param("~rebroadcast_rate", 1.0))),
-                    self._rebroadcast)
+        rebroadcast = float(rospy.get_param("~rebroadcast_rate", 0.0))
+        if rebroadcast > 0.0:
+            rospy.Timer(rospy.Duration(1.0 / rebroadcast), self._rebroadcast)
 
     def shutdown(self) -> None:
         """Stop the planning worker."""

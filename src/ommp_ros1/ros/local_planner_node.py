@@ -6,7 +6,9 @@ Parameters (private):
     ~robot_id (str, default: the namespace's last part).
     ~frame_id (str, "map"): frame of the published trajectory and state.
     ~odom_timeout (float, 0.5 s) and ~path_timeout (float, 5 s; 0 = never): older
-        odometry or global path -> controlled stop, state STOPPED with the reason.
+        odometry, or no word from the global planner for this long (neither a path nor
+        this robot's neighbour set, which it publishes at 10 Hz) -> controlled stop,
+        state STOPPED with the reason.
     ~replan_cooldown (float, 2 s): while the replan flag stays up, a new request at
         most this often (the first goes out when it rises or the path changed).
     ~wait_for_map (bool, true): no solve before ``../map`` has arrived and its NLP is
@@ -166,8 +168,8 @@ class LocalPlannerNode:
     def on_path(self, msg: WeightedPath) -> None:
         with self.lock:
             if self.path is not None and msg.revision == self.path.revision and msg.robot_id == self.path.robot_id:
-                # the global planner re-broadcasts paths (1 Hz): keep the reference, whose identity
-                # tells the planner it is the same path (goal line memory, late answers)
+                # the same path again (a re-broadcast, a reconnection): keep the reference, whose
+                # identity tells the planner it is the same path (goal line memory, late answers)
                 self.path, self.path_time = msg, rospy.get_time()
                 return
         try:
@@ -222,6 +224,9 @@ class LocalPlannerNode:
                 self.states[rid] = (rospy.get_time(), msg)
 
     def on_neighbours(self, msg: NeighbourSet) -> None:
+        with self.lock:
+            if self.path is not None:  # the global planner is alive and our path still stands
+                self.path_time = rospy.get_time()
         wanted = set(names(msg.neighbours)) - {self.robot_id}
         for rid in set(self.subs) - wanted:
             for sub in self.subs.pop(rid):
@@ -261,7 +266,7 @@ class LocalPlannerNode:
         if self.reference is None:
             return "no global path yet"
         if self.path_timeout > 0 and now - self.path_time > self.path_timeout:
-            return f"global path stale (none for {self.path_timeout:.1f} s)"
+            return f"global planner silent (no path or neighbour set for {self.path_timeout:.1f} s)"
         return ""
 
     def solve(self, _event=None) -> None:
