@@ -55,6 +55,20 @@ def brake_speeds(v0: np.ndarray, elapsed_s: np.ndarray, accel_mps2: float) -> np
     return scale[:, None] * np.asarray(v0, dtype=float)[None, :]
 
 
+def _clamp(v: float, low: float, high: float) -> float:
+    return low if v < low else high if v > high else v
+
+
+def _braked(v0: Tuple[float, float], k: float, elapsed_s: float, accel_mps2: float) -> Tuple[float, float]:
+    """``brake_speeds`` for one instant from k times ``v0``, in plain floats (the 200 Hz path)."""
+    v_r, v_l = k * v0[0], k * v0[1]
+    vmax = max(abs(v_r), abs(v_l))
+    if vmax <= 0.0:
+        return 0.0, 0.0
+    scale = _clamp(1.0 - elapsed_s * accel_mps2 / vmax, 0.0, 1.0)
+    return scale * v_r, scale * v_l
+
+
 def plan_from_speeds(times: np.ndarray, state: np.ndarray, speeds: np.ndarray,
                      config: LocalPlannerConfig, status: str, reason: str = "") -> LocalPlan:
     """A plan whose wheel speeds are ``speeds`` (N+1, 2) at ``times``, starting at ``state``.
@@ -195,23 +209,21 @@ class WheelCommandSource:
         plan = self.plan  # one read: set_plan may run in another thread (the node's solve timer)
         t = t + 1.0 / self.config.horizon.control_hz
         if plan is None:
-            want = np.zeros(2)
+            want = (0.0, 0.0)
         elif t - self._since(plan) > self._overdue_s:
             want = self._warped(plan, t)
         else:
             want = self._speeds(plan, t)
-        lim = self.config.limits
+        lim = self.config.limits  # plain floats from here: this runs at 200 Hz
         low = -lim.wheel_speed_mps if lim.allow_reverse else 0.0
-        want = np.clip(want, low, lim.wheel_speed_mps)
+        out = [_clamp(float(v), low, lim.wheel_speed_mps) for v in want]
         if self._last is not None and t > self._last[0]:
             step = lim.wheel_accel_mps2 * (t - self._last[0])
-            last = np.array(self._last[1:])
-            want = np.clip(want, last - step, last + step)
-        out = (float(want[0]), float(want[1]))
+            out = [_clamp(v, last - step, last + step) for v, last in zip(out, self._last[1:])]
         if not all(math.isfinite(v) for v in out):  # cannot happen with finite plans; be safe
-            out = (0.0, 0.0)
+            out = [0.0, 0.0]
         self._last = (t, out[0], out[1])
-        return out
+        return out[0], out[1]
 
     def overdue_plan(self, now: float, state: np.ndarray, reason: str = "") -> Optional[LocalPlan]:
         """What the robot does from ``now`` on while its plan is overdue, starting at ``state``
@@ -235,14 +247,13 @@ class WheelCommandSource:
         """The state message while the plan is overdue."""
         return f"solve overdue: slowing to {self.config.overload.speed_mps:g} m/s along the last plan"
 
-    def _speeds(self, plan: LocalPlan, t: float) -> np.ndarray:
+    def _speeds(self, plan: LocalPlan, t: float) -> Tuple[float, float]:
         """``plan``'s wheel speeds at ``t``, braking on past its end."""
         if t <= plan.end_time:
-            return np.array(plan.wheel_speeds(t))
-        v_end = np.array(plan.wheel_speeds(plan.end_time))
-        return brake_speeds(v_end, np.array([t - plan.end_time]), self.config.limits.wheel_accel_mps2)[0]
+            return plan.wheel_speeds(t)
+        return _braked(plan.wheel_speeds(plan.end_time), 1.0, t - plan.end_time, self.config.limits.wheel_accel_mps2)
 
-    def _warped(self, plan: LocalPlan, t: float) -> np.ndarray:
+    def _warped(self, plan: LocalPlan, t: float) -> Tuple[float, float]:
         """The overdue ``plan``'s speeds at ``t`` on its slowed clock (module doc)."""
         warp = self._warp
         if warp is None or warp[0] is not plan:  # it became overdue at t_in: on time until then
@@ -253,13 +264,13 @@ class WheelCommandSource:
         self._warp = (plan, t, tau, k)
         return self._warp_speeds(plan, tau, k)
 
-    def _warp_speeds(self, plan: LocalPlan, tau: float, k: float) -> np.ndarray:
+    def _warp_speeds(self, plan: LocalPlan, tau: float, k: float) -> Tuple[float, float]:
         """k times the plan's speeds at tau; past its end, braking from k times its last speeds,
         with tau - end the real time since (braking on the slowed clock would take 1 / k^2 longer)."""
         if tau <= plan.end_time:
-            return k * np.array(plan.wheel_speeds(tau))
-        v_end = k * np.array(plan.wheel_speeds(plan.end_time))
-        return brake_speeds(v_end, np.array([tau - plan.end_time]), self.config.limits.wheel_accel_mps2)[0]
+            v_r, v_l = plan.wheel_speeds(tau)
+            return k * v_r, k * v_l
+        return _braked(plan.wheel_speeds(plan.end_time), k, tau - plan.end_time, self.config.limits.wheel_accel_mps2)
 
     def _advance(self, plan: LocalPlan, tau: float, k: float, dt: float,
                  max_step_s: float = _WARP_STEP_S) -> Tuple[float, float]:
@@ -273,7 +284,7 @@ class WheelCommandSource:
             if tau > plan.end_time:
                 tau += h
                 continue
-            v = float(np.max(np.abs(plan.wheel_speeds(tau))))
+            v = max(abs(w) for w in plan.wheel_speeds(tau))
             target = cap / v if v > cap else 1.0
             step = accel * h / max(v, cap)
             k += min(max(target - k, -step), step)

@@ -8,6 +8,7 @@ holds its last pose.
 """
 from __future__ import annotations
 
+from bisect import bisect_right
 from dataclasses import dataclass, field
 from typing import Tuple
 
@@ -39,12 +40,26 @@ class LocalPlan:
     def end_time(self) -> float:
         return float(self.times[-1])
 
+    def _knots(self) -> tuple:
+        """Plain-float copies of times, wheel speeds and accelerations, made on first use.
+
+        wheel_speeds runs at 200 Hz and many times per overdue forecast; numpy's
+        searchsorted and clip on a 16-element array cost ~10 us a call, a tenth of
+        a loaded fleet's local planner CPU.
+        """
+        knots = self.__dict__.get("_knot_lists")
+        if knots is None:
+            knots = (self.times.tolist(), self.states[:, 2:4].tolist(), self.controls.tolist())
+            object.__setattr__(self, "_knot_lists", knots)
+        return knots
+
     def wheel_speeds(self, t: float) -> Tuple[float, float]:
         """(v_right, v_left) [m/s] at time ``t``, clamped to the plan's span."""
-        k = int(np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.controls) - 1))
-        dt = float(np.clip(t, self.times[0], self.times[-1]) - self.times[k])
-        v = self.states[k, 2:4] + self.controls[k] * dt
-        return float(v[0]), float(v[1])
+        times, speeds, accels = self._knots()
+        k = min(max(bisect_right(times, t) - 1, 0), len(accels) - 1)
+        dt = min(max(t, times[0]), times[-1]) - times[k]
+        (v_r, v_l), (a_r, a_l) = speeds[k], accels[k]
+        return v_r + a_r * dt, v_l + a_l * dt
 
     def positions(self, at: np.ndarray) -> np.ndarray:
         """(len(at), 2) positions [m], linear between matching points."""
