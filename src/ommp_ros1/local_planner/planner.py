@@ -98,9 +98,10 @@ class LocalPlanner:
              obstacles: Sequence[TrajectoryObstacle] = ()) -> LocalPlan:
         """Plan from ``state`` at time ``now`` [s] (see module doc)."""
         state = self._check_state(state)
-        weight = reference.remaining(state[:2])
+        s_now = float(reference.project(state[:2])[0][0])
+        weight = float(reference.s[-1] - s_now)  # reference.remaining, projected once for _input too
         chosen = self._obstacles(now, state, weight, neighbours, obstacles)
-        data, warm_x, warm_u = self._input(now, state, reference, chosen)
+        data, warm_x, warm_u = self._input(now, state, reference, chosen, s_now)
         plan = self._solved_or_late(now, state, reference, chosen, data, warm_x, warm_u, weight)
         holder = self._release_held(now, state, weight, neighbours) if plan.status != BRAKING else None
         if holder is not None:
@@ -204,14 +205,13 @@ class LocalPlanner:
         stop = braking_plan(float(o.times[0]), o.state0, self.config)
         return TrajectoryObstacle(o.id, stop.times, stop.states[:, :2], o.radius_m, None, None)
 
-    def _input(self, now, state, reference, chosen):
+    def _input(self, now, state, reference, chosen, s_now):
         cfg, n = self.config, self.config.horizon.matching_points
         times = now + cfg.horizon.step_s * np.arange(n + 1)
         warm_x, warm_u = self._warm(now, state, times)
         data = empty_input(cfg, self.solver(len(chosen), cfg.solver.name).slots, self.sectors)
         data.q0 = state
         data.speed_cap = self.timing.speed_cap(now)
-        s_now = reference.project(state[:2])[0][0]
         # The goal lies beyond what the horizon can reach, so a plan (which the
         # lower-priority robots take as a prediction) ends moving, not parked.
         reach = cfg.limits.wheel_speed_mps * cfg.horizon.step_s * cfg.horizon.matching_points
