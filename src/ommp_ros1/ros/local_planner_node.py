@@ -378,8 +378,9 @@ class LocalPlannerNode:
         """
         with self.lock:
             last, at, state = self.last_state, self.last_state_at, self.state
-        slowed = self._slowed() if last is not None else None
-        if slowed is not None and time.monotonic() - self.last_traj_at > self.HEARTBEAT_S:
+        due = time.monotonic() - self.last_traj_at > self.HEARTBEAT_S
+        slowed = self._slowed() if last is not None and due else None  # a forecast only when one is due
+        if slowed is not None:
             msg = plan_to_msg(replace(slowed, weight=last.weight), self.robot_id,
                               self.config.model.robot_radius_m, self.frame_id)
             msg.period = self.clock.period
