@@ -144,9 +144,12 @@ class FaultTest(unittest.TestCase):
             bus.send(can.Message(arbitration_id=0x7FF, data=b"\x00" * 8, is_extended_id=False))
             bus.send(can.Message(arbitration_id=0x221, data=b"\x01\x02", is_extended_id=False))
             bus.send(can.Message(arbitration_id=0x1234567, data=b"\x01", is_extended_id=True))
+            # The bus stays open until the driver has counted them: this client never reads the
+            # fake base's frames, so closing it sends a TCP reset, which can overtake the three
+            # frames at a busy broker (the likely cause of one fresh-clone CI failure: none counted).
+            f.wait(lambda: int(f.diag.get("count_short", 0)) == before["short"] + 1, 5.0, "short frame counted")
         finally:
             bus.shutdown()
-        f.wait(lambda: int(f.diag.get("count_short", 0)) == before["short"] + 1, 5.0, "short frame counted")
         self.assertEqual(int(f.diag["count_unknown"]), before["unknown"] + 2)
         self.assertTrue(f.running())
 
