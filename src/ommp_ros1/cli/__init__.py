@@ -43,6 +43,8 @@ def main(argv: Optional[List[str]] = None) -> int:
         level=logging.DEBUG if args.verbose else logging.INFO,
         format="%(levelname)s %(name)s: %(message)s",
     )
+    if not args.verbose:  # its "Animation.save using PillowWriter" read like a step of ours
+        logging.getLogger("matplotlib").setLevel(logging.WARNING)
     try:
         return int(args.run(args) or 0)
     except OmmpError as err:
