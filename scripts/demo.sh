@@ -125,7 +125,8 @@ set -e
 [ -n "$shot" ] && { wait "$shot" || say "screenshot failed (see $out/screenshot.log)"; }
 say "stopping the fleet"
 stop_fleet
-grep -E "fleet_spawner: robot|did not come up" "$out/launch.log" | sed 's/^/[demo] /' || true
+# what went wrong with a robot (its "is up" lines came after the run and read like news)
+grep -E "fleet_spawner: robot|did not come up" "$out/launch.log" | grep -v " is up$" | sed 's/^/[demo] /' || true
 
 say "report of $out/fleet.bag"
 .venv/bin/python -m ommp_ros1 report "$out/fleet.bag" --out "$out/report" \
