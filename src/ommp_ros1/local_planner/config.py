@@ -12,7 +12,7 @@ Load with ``ommp_ros1.config.from_dict(LocalPlannerConfig, data, "local_planner"
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Tuple
 
 SOLVERS = ("fatrop", "ipopt")
@@ -223,3 +223,10 @@ class LocalPlannerConfig:
             raise ValueError("horizon.solve_time_limit_s must not exceed 4 solve periods")
         if not math.isclose(self.horizon.control_hz % self.horizon.solve_hz, 0.0, abs_tol=1e-9):
             raise ValueError("horizon.control_hz must be a multiple of solve_hz")
+
+
+def without_time_limit(config: LocalPlannerConfig) -> LocalPlannerConfig:
+    """``config`` for a lockstep simulator on simulated time: no wall-clock solve limit, so no
+    solve is judged late (nor capped as an overrun) and a run does not depend on the machine's
+    load; each solver's budget is its ``solver.max_iter`` iterations."""
+    return replace(config, horizon=replace(config.horizon, solve_time_limit_s=math.inf))

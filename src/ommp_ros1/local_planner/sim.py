@@ -6,7 +6,8 @@ period the robots plan in priority order (highest weight first, ties by id),
 each seeing the fresh plans of those before it, as the paper's negotiation
 does; then the plant runs at the control rate. The log holds every control
 tick (5 ms at 200 Hz), so distances and limits can be checked between
-matching points.
+matching points. Its planners run without the wall-clock solve limit
+(:func:`config.without_time_limit`), so a run does not depend on the machine's load.
 """
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ from typing import Dict, List, Optional, Sequence
 import numpy as np
 
 from ..gridmap import GridMap
-from .config import LocalPlannerConfig
+from .config import LocalPlannerConfig, without_time_limit
 from .controller import WheelCommandSource
 from .model import simulate
 from .plan import LocalPlan
@@ -46,12 +47,12 @@ class FleetSim:
     """Robots in one map, stepped in closed loop (see module doc).
 
     Args:
-        config: shared local planner configuration.
+        config: shared local planner configuration (its solve time limit is lifted).
         gridmap: map or None for open space.
     """
 
     def __init__(self, config: LocalPlannerConfig, gridmap: Optional[GridMap] = None) -> None:
-        self.config, self.gridmap = config, gridmap
+        self.config, self.gridmap = without_time_limit(config), gridmap
         self.robots: Dict[str, SimRobot] = {}
         self.now = 0.0
         self.obstacles: Sequence[TrajectoryObstacle] = ()

@@ -45,6 +45,7 @@ from ..errors import OmmpError, PlannerError
 from ..global_planner import DistanceTable, GlobalPlanner, GlobalPlannerConfig, choose_path
 from ..local_planner import (SOLVED, LocalPlannerConfig, TrajectoryObstacle,
                              WheelCommandSource, outranks)
+from ..local_planner.config import without_time_limit
 from ..scenario import Scenario
 from .config import SimConfig
 from .deadlock import ProgressField, StallMonitor
@@ -134,7 +135,7 @@ class Fleet:
         """The local planners' configuration: with the iteration budget, no wall-clock limit (module doc)."""
         if self.config.solve_budget == "wall":
             return self.local_config
-        return replace(self.local_config, horizon=replace(self.local_config.horizon, solve_time_limit_s=math.inf))
+        return without_time_limit(self.local_config)
 
     def _workers(self, robots: int) -> int:
         """Processes for the solves; 1 without message delay (each solve then sees this period's plans)."""

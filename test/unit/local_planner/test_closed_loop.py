@@ -1,9 +1,6 @@
 """Closed loop against the ROS-free plant: goals, limits, separation, priority, fallback."""
 from __future__ import annotations
 
-import math
-from dataclasses import replace
-
 import numpy as np
 import pytest
 
@@ -18,15 +15,6 @@ from ommp_ros1.local_planner.reference import ReferencePath
 from ommp_ros1.local_planner.sim import FleetSim
 
 TICK = 1.0 / 200  # the log's resolution (finer than the 10 ms the issue asks for)
-
-
-@pytest.fixture(scope="module")
-def config() -> LocalPlannerConfig:
-    """The defaults with the simulator's infinite solve time limit: a solve that took longer than
-    the 50 ms wall-clock limit on a busy machine was "late", so the bitwise comparisons of runs
-    here failed now and then (the fleet simulator runs its planners the same way)."""
-    base = LocalPlannerConfig()
-    return replace(base, horizon=replace(base.horizon, solve_time_limit_s=math.inf))
 
 
 def d0(config):

@@ -5,12 +5,12 @@ tests do not depend on how fast this one is.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
+from ommp_ros1.local_planner.config import without_time_limit
 from ommp_ros1.local_planner.plan import SOLVED
 from ommp_ros1.local_planner.planner import LocalPlanner
 from ommp_ros1.local_planner.reference import ReferencePath
@@ -76,7 +76,7 @@ def test_the_cap_lifts_hold_s_after_the_last_stall(config):
 
 
 def test_the_simulators_deterministic_budget_never_counts_overruns(config):
-    sim = replace(config, horizon=replace(config.horizon, solve_time_limit_s=math.inf))
+    sim = without_time_limit(config)
     plans = drive(SlowPlanner(sim, robot_id="r1"), AT_REST, 20)
     assert all(p.reason == "" for p in plans)
 
