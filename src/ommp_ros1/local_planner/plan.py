@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from bisect import bisect_right
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Tuple
 
 import numpy as np
@@ -40,6 +41,7 @@ class LocalPlan:
     def end_time(self) -> float:
         return float(self.times[-1])
 
+    @cached_property
     def _knots(self) -> tuple:
         """Plain-float copies of times, wheel speeds and accelerations, made on first use.
 
@@ -47,15 +49,11 @@ class LocalPlan:
         searchsorted and clip on a 16-element array cost ~10 us a call, a tenth of
         a loaded fleet's local planner CPU.
         """
-        knots = self.__dict__.get("_knot_lists")
-        if knots is None:
-            knots = (self.times.tolist(), self.states[:, 2:4].tolist(), self.controls.tolist())
-            object.__setattr__(self, "_knot_lists", knots)
-        return knots
+        return self.times.tolist(), self.states[:, 2:4].tolist(), self.controls.tolist()
 
     def wheel_speeds(self, t: float) -> Tuple[float, float]:
         """(v_right, v_left) [m/s] at time ``t``, clamped to the plan's span."""
-        times, speeds, accels = self._knots()
+        times, speeds, accels = self._knots
         k = min(max(bisect_right(times, t) - 1, 0), len(accels) - 1)
         dt = min(max(t, times[0]), times[-1]) - times[k]
         (v_r, v_l), (a_r, a_l) = speeds[k], accels[k]
