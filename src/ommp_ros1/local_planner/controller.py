@@ -47,12 +47,9 @@ _FORECAST_STEP_S = 0.025  # ... and in the forecast of it, four per matching int
 
 
 def brake_speeds(v0: np.ndarray, elapsed_s: np.ndarray, accel_mps2: float) -> np.ndarray:
-    """Wheel speeds (len(elapsed), 2) while braking from ``v0`` (2,) for ``elapsed_s`` [s]."""
-    vmax = float(np.max(np.abs(v0)))
-    if vmax <= 0.0:
-        return np.zeros((np.size(elapsed_s), 2))
-    scale = np.clip(1.0 - np.asarray(elapsed_s, dtype=float) * accel_mps2 / vmax, 0.0, 1.0)
-    return scale[:, None] * np.asarray(v0, dtype=float)[None, :]
+    """Wheel speeds (len(elapsed), 2) while braking from ``v0`` (2,) for ``elapsed_s`` [s] (:func:`_braked`)."""
+    v0 = (float(v0[0]), float(v0[1]))
+    return np.array([_braked(v0, 1.0, float(e), accel_mps2) for e in np.ravel(elapsed_s)]).reshape(-1, 2)
 
 
 def _clamp(v: float, low: float, high: float) -> float:
@@ -60,7 +57,9 @@ def _clamp(v: float, low: float, high: float) -> float:
 
 
 def _braked(v0: Tuple[float, float], k: float, elapsed_s: float, accel_mps2: float) -> Tuple[float, float]:
-    """``brake_speeds`` for one instant from k times ``v0``, in plain floats (the 200 Hz path)."""
+    """Wheel speeds ``elapsed_s`` [s] into braking from k times ``v0``: both scaled by one factor, so
+    the turning radius is kept while the faster wheel slows at ``accel_mps2``. Plain floats: the
+    200 Hz command path calls it once per command."""
     v_r, v_l = k * v0[0], k * v0[1]
     vmax = max(abs(v_r), abs(v_l))
     if vmax <= 0.0:
