@@ -98,8 +98,8 @@ class LocalPlanner:
              obstacles: Sequence[TrajectoryObstacle] = ()) -> LocalPlan:
         """Plan from ``state`` at time ``now`` [s] (see module doc)."""
         state = self._check_state(state)
-        s_now = float(reference.project(state[:2])[0][0])
-        weight = float(reference.s[-1] - s_now)  # reference.remaining, projected once for _input too
+        s_now = reference.arc_length(state[:2])  # projected once, for the weight and _input's goal
+        weight = reference.remaining(state[:2], s_now)
         chosen = self._obstacles(now, state, weight, neighbours, obstacles)
         data, warm_x, warm_u = self._input(now, state, reference, chosen, s_now)
         plan = self._solved_or_late(now, state, reference, chosen, data, warm_x, warm_u, weight)

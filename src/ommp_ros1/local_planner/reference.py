@@ -95,6 +95,11 @@ class ReferencePath:
         """Point (2,) at arc length ``s`` [m], clamped to the path's ends."""
         return np.array([np.interp(s, self.s, self.xy[:, 0]), np.interp(s, self.s, self.xy[:, 1])])
 
-    def remaining(self, point: np.ndarray) -> float:
-        """Arc length [m] from the projection of ``point`` to the path's end."""
-        return float(self.s[-1] - self.project(point)[0][0])
+    def arc_length(self, point: np.ndarray) -> float:
+        """Arc length [m] of the projection of ``point``."""
+        return float(self.project(point)[0][0])
+
+    def remaining(self, point: np.ndarray, s: Optional[float] = None) -> float:
+        """Arc length [m] from the projection of ``point`` (or from ``s``, its :meth:`arc_length`
+        if known) to the path's end."""
+        return float(self.s[-1] - (self.arc_length(point) if s is None else s))
