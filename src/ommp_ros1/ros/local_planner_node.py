@@ -125,7 +125,8 @@ class LocalPlannerNode:
         self.parent = rospy.get_namespace().rstrip("/").rsplit("/", 1)[0] + "/"
         self.lock = threading.Lock()
         self.state: Optional[np.ndarray] = None
-        self.odom_time = self.path_time = self.odom_stamp = -1.0
+        self.odom_time = self.odom_stamp = -1.0
+        self.global_heard_at = -1.0  # the global planner's last path or neighbour set [s]
         self.path: Optional[WeightedPath] = None
         self.reference = None
         self.trajectories: Dict[str, LocalTrajectory] = {}
@@ -170,7 +171,7 @@ class LocalPlannerNode:
             if self.path is not None and msg.revision == self.path.revision and msg.robot_id == self.path.robot_id:
                 # the same path again (a re-broadcast, a reconnection): keep the reference, whose
                 # identity tells the planner it is the same path (goal line memory, late answers)
-                self.path, self.path_time = msg, rospy.get_time()
+                self.path, self.global_heard_at = msg, rospy.get_time()
                 return
         try:
             reference = path_to_reference(msg)
@@ -180,7 +181,7 @@ class LocalPlannerNode:
         with self.lock:
             if self.path is None or msg.revision != self.path.revision:
                 self.planner.trigger.reset(rospy.get_time())
-            self.path, self.reference, self.path_time = msg, reference, rospy.get_time()
+            self.path, self.reference, self.global_heard_at = msg, reference, rospy.get_time()
 
     def on_map(self, msg: OccupancyGrid) -> None:
         # Until the map's planner is ready the robot stays stopped: solving on without the
@@ -226,7 +227,7 @@ class LocalPlannerNode:
     def on_neighbours(self, msg: NeighbourSet) -> None:
         with self.lock:
             if self.path is not None:  # the global planner is alive and our path still stands
-                self.path_time = rospy.get_time()
+                self.global_heard_at = rospy.get_time()
         wanted = set(names(msg.neighbours)) - {self.robot_id}
         for rid in set(self.subs) - wanted:
             for sub in self.subs.pop(rid):
@@ -265,7 +266,7 @@ class LocalPlannerNode:
             return f"odometry stale (none for {self.odom_timeout:.2f} s)"
         if self.reference is None:
             return "no global path yet"
-        if self.path_timeout > 0 and now - self.path_time > self.path_timeout:
+        if self.path_timeout > 0 and now - self.global_heard_at > self.path_timeout:
             return f"global planner silent (no path or neighbour set for {self.path_timeout:.1f} s)"
         return ""
 
