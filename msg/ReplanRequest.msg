@@ -6,4 +6,4 @@ string robot_id
 geometry_msgs/Pose2D pose       # where the robot is now [m, rad]
 string[] blocking_robots        # the higher-priority robots that block it
 geometry_msgs/Point[] avoid     # centres of the regions to avoid [m] (z unused)
-float64 avoid_radius            # radius of each region [m]
+float64 avoid_radius            # radius of each region [m]; 0: the global planner's replan.region_radius_m

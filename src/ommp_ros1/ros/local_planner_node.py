@@ -394,8 +394,10 @@ class LocalPlannerNode:
             self._send_state(msg, state)
 
     def request_replan(self, state, blocking) -> None:
-        msg = ReplanRequest(robot_id=self.robot_id, blocking_robots=list(blocking),
-                            avoid_radius=float(2 * self.config.model.robot_radius_m + self.config.barrier.margin_m))
+        # avoid_radius 0: the global planner's replan.region_radius_m, the radius the simulator's
+        # replans use, so what `bench sim` measured is what the fleet does (this node asked for
+        # d0 = 0.75 m against the simulator's 0.7 m until the eighth session).
+        msg = ReplanRequest(robot_id=self.robot_id, blocking_robots=list(blocking), avoid_radius=0.0)
         msg.header.stamp, msg.header.frame_id = rospy.Time.now(), self.frame_id
         msg.pose = Pose2DMsg(float(state[0]), float(state[1]), float(state[4]))
         with self.lock:
