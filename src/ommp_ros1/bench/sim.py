@@ -38,6 +38,8 @@ from pathlib import Path
 from typing import Any, Dict
 
 from .. import scenario as scenarios
+from ..config import from_dict, load_yaml
+from ..local_planner import LocalPlannerConfig
 from ..sim.config import SimConfig
 from ._simruns import median, over_seeds, quiet, ratio, run_case, table, with_config, write_json
 
@@ -46,6 +48,7 @@ HELP = "fleet simulations (warehouse, random, MovingAI): --priority remaining vs
 MOVINGAI_DIR = os.environ.get("OMMP_MOVINGAI", "/work/shared/benchmarks/movingai")
 CASES = ("warehouse-8", "warehouse-16", "warehouse-32", "random-16", "movingai-25", "movingai-50",
          "movingai-100")
+EXTRA_CASES = ("warehouse-4", "random-8")  # on request only: fleet_e2e's fleet, the behaviour tests' random
 COLUMNS = ("case", "priority", "arrived", "robots", "makespan_s", "makespan_over_bound", "sum_over_bounds",
            "collisions", "min_separation_m", "stopped", "setup_s", "wall_s", "simulated_s", "wall_over_simulated",
            "cpu_over_simulated", "free_cores_wall_over_simulated", "workers", "solve_median_ms", "solve_p95_ms", "fallbacks", "peak_rss_mb")
@@ -55,8 +58,8 @@ SEED_COLUMNS = ("case", "priority", "runs", "arrival_rate", "complete_rate", "de
 
 def register(parser: argparse.ArgumentParser) -> None:
     """Options of ``bench sim``."""
-    parser.add_argument("--cases", nargs="+", choices=CASES, default=list(CASES), metavar="CASE",
-                        help=f"cases to run (default all: {', '.join(CASES)})")
+    parser.add_argument("--cases", nargs="+", choices=CASES + EXTRA_CASES, default=list(CASES), metavar="CASE",
+                        help=f"cases to run (default all: {', '.join(CASES)}; also {', '.join(EXTRA_CASES)})")
     parser.add_argument("--max-time", type=float, default=180.0, help="simulated time limit per run [s]")
     parser.add_argument("--movingai", default=MOVINGAI_DIR, help="folder with maps/ and scen/ of MovingAI")
     parser.add_argument("--out", default=None, help="also write each run's trajectories and summary here")
@@ -68,6 +71,8 @@ def register(parser: argparse.ArgumentParser) -> None:
                              "0..N-1 with every start moved by up to 5 cm and 0.1 rad, figures over the seeds")
     parser.add_argument("--priorities", nargs="+", choices=("remaining", "id"), default=["remaining", "id"],
                         help="priority rules to run per case (default both, compared in the same run)")
+    parser.add_argument("--local-config", metavar="YAML", default=None,
+                        help="local planner parameters instead of config/local_planner.yaml (to A/B a change)")
 
 
 def load_case(case: str, movingai_dir: str) -> scenarios.Scenario:
@@ -88,6 +93,8 @@ def run(args: argparse.Namespace) -> int:
         raise SystemExit("--seeds must be >= 1")
     from ..sim.run import shipped_configs
     planners = shipped_configs()  # once: every case of this run uses the same parameters
+    if args.local_config:
+        planners = (planners[0], from_dict(LocalPlannerConfig, load_yaml(args.local_config), args.local_config))
     base = with_config(SimConfig(), max_time_s=args.max_time, workers=args.workers)
     columns = COLUMNS if args.seeds == 1 else SEED_COLUMNS
     doc: Dict[str, Any] = {"cases": {}}

@@ -12,6 +12,7 @@ import pytest
 
 import ommp_ros1.sim.run as simrun
 from ommp_ros1.bench import sim as bench_sim
+from ommp_ros1.errors import ConfigError
 
 
 def _figures(arrived, makespan, collisions=0, contacts=0, deadlock=None):
@@ -78,3 +79,20 @@ def test_one_seed_is_the_scenario_as_shipped(tmp_path, canned):
 def test_zero_seeds_is_an_error(tmp_path, canned):
     with pytest.raises(SystemExit, match="--seeds"):
         bench_sim.run(_args(tmp_path, "--seeds", "0"))
+
+
+def test_local_config_replaces_the_shipped_local_planner_parameters(tmp_path, monkeypatch):
+    seen = []
+    monkeypatch.setattr(bench_sim, "run_case",
+                        lambda scenario, config, out_dir=None, planners=None: seen.append(planners) or _figures(8, 12.0))
+    yaml_file = tmp_path / "reach.yaml"
+    yaml_file.write_text("barrier: {hard_within_reach: true}\n")
+    assert bench_sim.run(_args(tmp_path, "--priorities", "remaining", "--local-config", str(yaml_file))) == 0
+    assert seen[0][1].barrier.hard_within_reach is True
+
+
+def test_a_local_config_with_an_unknown_key_is_an_error_naming_the_file(tmp_path):
+    yaml_file = tmp_path / "typo.yaml"
+    yaml_file.write_text("barrier: {hard_within_rech: true}\n")
+    with pytest.raises(ConfigError, match="typo.yaml.barrier: unknown key.*hard_within_rech"):
+        bench_sim.run(_args(tmp_path, "--local-config", str(yaml_file)))
