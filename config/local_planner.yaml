@@ -28,6 +28,7 @@ barrier:
   gamma: 0.5
   hard_radius_m: 5.0
   radius_m: 8.0
+  hard_within_reach: false  # beyond the paper, opt-in: also hard beyond R_l when it can meet this robot inside the horizon
   c0: 20.0
   c1: 1.0
   c2: 1.0

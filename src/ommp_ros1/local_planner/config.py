@@ -112,6 +112,11 @@ class BarrierConfig:
     # Beyond the paper: a robot that braked goes on braking while a higher neighbour within
     # guard_radius_m brakes and moves (LocalPlanner._release_held); False = off.
     hold_braking: bool = True
+    # Beyond the paper, opt-in: a neighbour farther than hard_radius_m is hard too if its
+    # predicted positions come within this robot's full-speed reach (plus d0) inside the
+    # horizon (a head-on pair at 2 m/s: from 6.75 m). Fewer collisions at 16 robots, slower
+    # and the longest robot disturbed at 8 (README, Fleet safety).
+    hard_within_reach: bool = False
     max_obstacles: int = 10  # K: slots in the NLP (nearest ones are kept)
     slot_buckets: Tuple[int, ...] = (0, 2, 5, 10)  # one solver per bucket, smallest that fits
 

@@ -291,8 +291,15 @@ class LocalPlanner:
         r = float(np.hypot(*(data.obs[j, 0] - state[:2])))
         data.b_prev[j] = r - data.d0[j]
         data.decay[j] = 1.0 if r < data.d0[j] else 1.0 - bar.gamma
-        data.hard[j] = r < bar.hard_radius_m
+        data.hard[j] = r < bar.hard_radius_m or (bar.hard_within_reach
+                                                 and self._can_meet(data.obs[j], data.d0[j], times, state))
         data.omega[j] = 0.0 if data.hard[j] else bar.c0 / (bar.c1 * r + bar.c2)
+
+    def _can_meet(self, obs: np.ndarray, d0: float, times: np.ndarray, state: np.ndarray) -> bool:
+        """True if the obstacle's predicted positions ``obs`` come within this robot's reach at full
+        speed (plus d0) inside the horizon."""
+        reach = d0 + self.config.limits.wheel_speed_mps * (times - times[0])
+        return bool(np.any(np.hypot(obs[:, 0] - state[0], obs[:, 1] - state[1]) < reach))
 
     def _warm(self, now, state, times):
         """Previous solution (or a late answer, see ``overload``) at the new matching instants,
