@@ -44,6 +44,8 @@ LOG = logging.getLogger(__name__)
 _TOL = 1e-3  # accepted constraint violation of a returned solution [m]
 _LINE_TOL = 0.02  # the goal line lies this far past the path's end [m]
 _AT_REST_MPS = 0.05  # a neighbour slower than this is at rest (it holds nobody in braking) [m/s]
+_STANDING_M = 0.1  # a plan that gets less than this far along the path stands [m] ...
+_NEAR_END_M = 0.5  # ... if its robot is farther than this from the path's end [m]
 
 
 class LocalPlanner:
@@ -103,6 +105,8 @@ class LocalPlanner:
         chosen = self._obstacles(now, state, weight, neighbours, obstacles)
         data, warm_x, warm_u = self._input(now, state, reference, chosen, s_now)
         plan = self._solved_or_late(now, state, reference, chosen, data, warm_x, warm_u, weight)
+        if plan.status == SOLVED and self._standing(plan, reference, s_now) and not np.any(data.hard[:len(chosen)]):
+            plan = self._along_path(now, state, reference, chosen, s_now, weight, plan)
         holder = self._release_held(now, state, weight, neighbours) if plan.status != BRAKING else None
         if holder is not None:
             plan = replace(braking_plan(now, state, self.config, f"keeps braking until {holder} (higher, off its plan) "
@@ -205,10 +209,10 @@ class LocalPlanner:
         stop = braking_plan(float(o.times[0]), o.state0, self.config)
         return TrajectoryObstacle(o.id, stop.times, stop.states[:, :2], o.radius_m, None, None)
 
-    def _input(self, now, state, reference, chosen, s_now):
+    def _input(self, now, state, reference, chosen, s_now, warm=None):
         cfg, n = self.config, self.config.horizon.matching_points
         times = now + cfg.horizon.step_s * np.arange(n + 1)
-        warm_x, warm_u = self._warm(now, state, times)
+        warm_x, warm_u = warm or self._warm(now, state, times)
         data = empty_input(cfg, self.solver(len(chosen), cfg.solver.name).slots, self.sectors)
         data.q0 = state
         data.speed_cap = self.timing.speed_cap(now)
@@ -228,6 +232,48 @@ class LocalPlanner:
             self._fill_slot(data, j, o, times, state)
         data.path_scale = self._path_scale(data, warm_x)
         return data, warm_x, warm_u
+
+    def _standing(self, plan: LocalPlan, reference: ReferencePath, s_now: float) -> bool:
+        """True if ``plan`` gets no nearer its goal along the path, away from the path's end."""
+        if reference.s[-1] - s_now < _NEAR_END_M:
+            return False
+        return reference.arc_length(plan.states[-1, :2]) - s_now < _STANDING_M
+
+    def _along_path(self, now, state, reference, chosen, s_now, weight, standing: LocalPlan) -> LocalPlan:
+        """The NLP again, warm-started along the path, for a robot whose plan stands with nothing to
+        wait for; its plan if it gets on, else ``standing``.
+
+        A warm start that stands keeps every static half-plane and path reference at the
+        robot's own position: beside a shelf corner the planes there cut off the way round
+        it, the path's turn cost lateral error against the straight tangent at its foot,
+        and the robot stood for good while solving on time (fleet_e2e, eighth session; the
+        sixth session's shelf-corner standstill).
+        """
+        data, warm_x, warm_u = self._input(now, state, reference, chosen, s_now,
+                                           warm=self._path_warm(state, reference, s_now))
+        result, name, relaxed = self._solve(data, warm_x, warm_u, len(chosen))
+        result.solve_time_s += standing.solve_time_s
+        if not result.success or relaxed or result.solve_time_s > self.config.horizon.solve_time_limit_s:
+            return replace(standing, solve_time_s=result.solve_time_s)
+        plan = self._accept(now, state, data, chosen, result, name, weight)
+        if reference.arc_length(plan.states[-1, :2]) <= reference.arc_length(standing.states[-1, :2]):
+            return replace(standing, solve_time_s=result.solve_time_s)
+        return plan
+
+    def _path_warm(self, state: np.ndarray, reference: ReferencePath, s_now: float):
+        """(states, controls) driving the path from ``s_now``, speeding up at the limit to full speed."""
+        lim, horizon = self.config.limits, self.config.horizon
+        t = horizon.step_s * np.arange(horizon.matching_points + 1)
+        v0 = min(max(0.5 * (state[2] + state[3]), 0.0), lim.wheel_speed_mps)
+        v = np.minimum(v0 + lim.wheel_accel_mps2 * t, lim.wheel_speed_mps)
+        dist = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * horizon.step_s)])
+        xy, tangent = reference.at(s_now + dist)
+        heading = np.unwrap(np.arctan2(tangent[:, 1], tangent[:, 0]))
+        heading += 2.0 * np.pi * np.round((state[4] - heading[0]) / (2.0 * np.pi))  # the turn nearest the robot's
+        x = np.column_stack([xy, v, v, heading])
+        x[0] = state
+        a = np.diff(v) / horizon.step_s
+        return x, np.column_stack([a, a])
 
     def _recovering(self, planes: np.ndarray, p0: np.ndarray) -> np.ndarray:
         """``planes`` that a robot already too near an obstacle cell can satisfy.

@@ -95,6 +95,17 @@ class ReferencePath:
         """Point (2,) at arc length ``s`` [m], clamped to the path's ends."""
         return np.array([np.interp(s, self.s, self.xy[:, 0]), np.interp(s, self.s, self.xy[:, 1])])
 
+    def at(self, s: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """Points (m, 2) and unit tangents (m, 2) at arc lengths ``s`` (m,), clamped to the ends."""
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        if len(self.xy) == 1:
+            return np.repeat(self.xy, len(s), 0), np.tile([1.0, 0.0], (len(s), 1))
+        a, d, dd, _, _ = self._segments
+        i = np.clip(np.searchsorted(self.s, s, "right") - 1, 0, len(a) - 1)
+        span = self.s[i + 1] - self.s[i]
+        tau = np.clip((s - self.s[i]) / np.where(span > 0, span, 1.0), 0.0, 1.0)
+        return a[i] + tau[:, None] * d[i], d[i] / np.sqrt(dd[i])[:, None]
+
     def arc_length(self, point: np.ndarray) -> float:
         """Arc length [m] of the projection of ``point``."""
         return float(self.project(point)[0][0])

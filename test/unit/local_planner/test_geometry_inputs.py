@@ -161,3 +161,10 @@ def test_a_robot_inside_a_walls_clearance_recovers(config):
     assert plan.status == SOLVED, plan.reason
     assert np.all(np.diff(3.0 - plan.states[:, 1]) >= -1e-6)  # never nearer the wall
     assert 3.0 - plan.states[-1, 1] >= clear - 1e-6  # and clear of it by the horizon's end
+
+
+def test_points_and_tangents_at_arc_lengths_are_clamped_to_the_ends():
+    ref = ReferencePath.from_arrays([[0, 0], [4, 0], [4, 3]])
+    xy, tangent = ref.at(np.array([-1.0, 2.0, 4.0, 5.5, 100.0]))
+    np.testing.assert_allclose(xy, [[0, 0], [2, 0], [4, 0], [4, 1.5], [4, 3]], atol=1e-12)
+    np.testing.assert_allclose(tangent, [[1, 0], [1, 0], [0, 1], [0, 1], [0, 1]], atol=1e-12)
