@@ -44,8 +44,8 @@ LOG = logging.getLogger(__name__)
 _TOL = 1e-3  # accepted constraint violation of a returned solution [m]
 _LINE_TOL = 0.02  # the goal line lies this far past the path's end [m]
 _AT_REST_MPS = 0.05  # a neighbour slower than this is at rest (it holds nobody in braking) [m/s]
-_STANDING_M = 0.1  # a plan that gets less than this far along the path stands [m] ...
-_NEAR_END_M = 0.5  # ... if its robot is farther than this from the path's end [m]
+_STANDING_M = 0.1  # a plan solved again from the path must get at least this far along it [m]
+_NEAR_END_M = 0.5  # a robot at rest this near its path's end may stand [m]
 
 
 class LocalPlanner:
@@ -234,10 +234,11 @@ class LocalPlanner:
         return data, warm_x, warm_u
 
     def _standing(self, plan: LocalPlan, reference: ReferencePath, s_now: float) -> bool:
-        """True if ``plan`` gets no nearer its goal along the path, away from the path's end."""
+        """True if ``plan`` starts from rest and stays at rest over its first interval, away from the
+        path's end (where the next solve starts again: a plan that always moves later never moves)."""
         if reference.s[-1] - s_now < _NEAR_END_M:
             return False
-        return reference.arc_length(plan.states[-1, :2]) - s_now < _STANDING_M
+        return float(np.max(np.abs(plan.states[:2, 2:4]))) < _AT_REST_MPS
 
     def _along_path(self, now, state, reference, chosen, s_now, weight, standing: LocalPlan) -> LocalPlan:
         """The NLP again, warm-started along the path, for a robot whose plan stands with nothing to
@@ -256,7 +257,7 @@ class LocalPlanner:
         if not result.success or relaxed or result.solve_time_s > self.config.horizon.solve_time_limit_s:
             return replace(standing, solve_time_s=result.solve_time_s)
         plan = self._accept(now, state, data, chosen, result, name, weight)
-        if reference.arc_length(plan.states[-1, :2]) <= reference.arc_length(standing.states[-1, :2]):
+        if self._standing(plan, reference, s_now) or reference.arc_length(plan.states[-1, :2]) < s_now + _STANDING_M:
             return replace(standing, solve_time_s=result.solve_time_s)
         return plan
 
