@@ -155,14 +155,17 @@ class FleetService:
             here = self._progress[robot].last_xy or self._start[robot]
         self._jobs.put(("plan", robot, here, (float(goal[0]), float(goal[1]))))
 
-    def replan(self, robot: str, position: XY, avoid_xy: np.ndarray, radius_m: Optional[float]) -> None:
+    def replan(self, robot: str, position: XY, avoid_xy: np.ndarray, radius_m: Optional[float],
+               max_pace_mps: Optional[float] = None) -> None:
         """Algorithm 3 for ``robot`` at ``position``, avoiding discs around ``avoid_xy``.
 
         The current blockers (other than ``robot``) are closed in the search too.
+        ``max_pace_mps``: the robot's pace along its path was below this (it asks
+        because it stalled), whatever its local trajectory shows; T_opti uses no more.
         """
         self._check(robot)
         self._jobs.put(("replan", robot, (float(position[0]), float(position[1])),
-                        np.asarray(avoid_xy, dtype=float).reshape(-1, 2), radius_m, ""))
+                        np.asarray(avoid_xy, dtype=float).reshape(-1, 2), radius_m, "", max_pace_mps))
 
     def set_blockers(self, blockers: Iterable, now_s: Optional[float] = None) -> List[str]:
         """Set the robots that will not move (items with ``robot``, ``xy``, ``reason``, ``since_s``).
@@ -338,7 +341,7 @@ class FleetService:
         return self._adopt(robot, "plan", path)
 
     def _replan(self, robot: str, position: XY, avoid: np.ndarray, radius: Optional[float],
-                reason: str = "") -> Outcome:
+                reason: str = "", max_pace_mps: Optional[float] = None) -> Outcome:
         closed = self._closed(robot)
         try:
             with self._lock:
@@ -357,13 +360,14 @@ class FleetService:
             outcome = self._adopt(robot, "replan", new)
             why = reason or "its path runs through " + ", ".join(through)
             return Outcome(robot, "replan", outcome.path, outcome.revision, reason=why)
-        choice = self._choose(robot, old, new, position)
+        choice = self._choose(robot, old, new, position, max_pace_mps)
         if not choice.use_new:
             return Outcome(robot, "replan", old, self.revision(robot), rejected=True, choice=choice)
         outcome = self._adopt(robot, "replan", new)
         return Outcome(robot, "replan", outcome.path, outcome.revision, choice=choice)
 
-    def _choose(self, robot: str, old: GlobalPath, new: GlobalPath, position: XY) -> TravelTimeChoice:
+    def _choose(self, robot: str, old: GlobalPath, new: GlobalPath, position: XY,
+                max_pace_mps: Optional[float] = None) -> TravelTimeChoice:
         cfg = self.replan_config
         with self._lock:
             p = self._progress[robot]
@@ -377,6 +381,8 @@ class FleetService:
         pace = _pace(old, track, 0.0 if fresh else 0.5 * cfg.pace_window_s)
         if pace is None:  # nothing to tell the pace: the mean speed (neither path favoured)
             pace = passed / elapsed if passed > 0 and elapsed > 0 else self.v_ref_mps
+        if max_pace_mps is not None and max_pace_mps > 0:
+            pace = min(pace, max_pace_mps)
         t_opti = min(pred / max(pace, 1e-3), cfg.t_opti_cap_s)
         return choose_path(passed, elapsed, new.length_m, t_opti, remain, pred, v_ref_mps=self.v_ref_mps)
 

@@ -41,12 +41,16 @@ class ReplanTrigger:
         self.config = config
         self.raised = False
         self.reason = ""
+        # Raised by a stall: the robot's pace along its path was below this [m/s] however much
+        # progress its plans showed (None otherwise); Algorithm 3's T_opti must not use more.
+        self.max_pace_mps: Optional[float] = None
         self._best: Optional[float] = None  # smallest remaining length seen [m]
         self._since = 0.0  # time of the last progress [s]
 
     def reset(self, now: float) -> None:
         """Lower the flag (a new path was accepted or rejected) and restart the stall clock."""
         self.raised, self.reason, self._best, self._since = False, "", None, now
+        self.max_pace_mps = None
 
     def update(self, now: float, remaining_m: float, local_xy: np.ndarray,
                higher_paths: Iterable[np.ndarray], d0_m: float) -> bool:
@@ -65,6 +69,7 @@ class ReplanTrigger:
             return self.raised  # at the goal: standing still is progress
         if not self.raised and now - self._since >= self.config.stall_time_s:
             self.raised, self.reason = True, f"no progress for {now - self._since:.1f} s"
+            self.max_pace_mps = self.config.progress_min_m / (now - self._since)
         for path in higher_paths:
             if self.raised or path is None or len(path) == 0:
                 break

@@ -51,6 +51,7 @@ node at start-up with a fatal log and exit status 1.
 """
 from __future__ import annotations
 
+import math
 from typing import Dict, Optional, Tuple
 
 import numpy as np
@@ -208,7 +209,8 @@ class GlobalPlannerNode:
                           f"{', '.join(map(repr, unknown))} not in this fleet; its regions are still avoided")
         avoid = np.array([[p.x, p.y] for p in msg.avoid], dtype=float).reshape(-1, 2)
         radius: Optional[float] = msg.avoid_radius if msg.avoid_radius > 0 else None
-        self.service.replan(rid, (msg.pose.x, msg.pose.y), avoid, radius)
+        pace = msg.max_pace if math.isfinite(msg.max_pace) and msg.max_pace > 0 else None
+        self.service.replan(rid, (msg.pose.x, msg.pose.y), avoid, radius, pace)
 
     def _on_trajectory(self, msg: LocalTrajectory, rid: str) -> None:
         if msg.points:

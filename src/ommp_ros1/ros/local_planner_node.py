@@ -397,7 +397,8 @@ class LocalPlannerNode:
         # avoid_radius 0: the global planner's replan.region_radius_m, the radius the simulator's
         # replans use, so what `bench sim` measured is what the fleet does (this node asked for
         # d0 = 0.75 m against the simulator's 0.7 m until the eighth session).
-        msg = ReplanRequest(robot_id=self.robot_id, blocking_robots=list(blocking), avoid_radius=0.0)
+        msg = ReplanRequest(robot_id=self.robot_id, blocking_robots=list(blocking), avoid_radius=0.0,
+                            max_pace=float(self.planner.trigger.max_pace_mps or 0.0))
         msg.header.stamp, msg.header.frame_id = rospy.Time.now(), self.frame_id
         msg.pose = Pose2DMsg(float(state[0]), float(state[1]), float(state[4]))
         with self.lock:

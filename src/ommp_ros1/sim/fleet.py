@@ -401,4 +401,7 @@ class Fleet:
         s_now = ref.project(robot.xy)[0][0]
         progress = max(ref.project(plan.states[-1, :2])[0][0] - s_now, 0.0)
         pace = progress / max(plan.end_time - plan.times[0], 1e-6)
+        bound = robot.planner.trigger.max_pace_mps  # a stall: its plans showed progress it never made
+        if bound is not None:
+            pace = min(pace, bound)
         return min(pred / max(pace, 1e-3), _T_OPTI_CAP_S), pred

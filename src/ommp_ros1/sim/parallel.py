@@ -66,6 +66,7 @@ class _Trigger:
     """What the fleet uses of a remote planner's replan trigger."""
 
     reason: str = ""
+    max_pace_mps: Optional[float] = None
     resets: List[float] = field(default_factory=list)
 
     def reset(self, now: float) -> None:
@@ -162,9 +163,10 @@ class PlannerPool:
             outcome = remote[w - 1][i] if w else next(local)
             if isinstance(outcome, BaseException):
                 raise outcome
-            plan, reason = outcome
+            plan, reason, max_pace = outcome
             if w:
-                self.planners[req.robot].trigger.reason = reason
+                trigger = self.planners[req.robot].trigger
+                trigger.reason, trigger.max_pace_mps = reason, max_pace
             plans.append(plan)
         return plans
 
@@ -200,12 +202,12 @@ class PlannerPool:
 
 
 def _solve(planner: LocalPlanner, req: Request):
-    """(plan, trigger reason) of one request, or the exception the planner raised."""
+    """(plan, trigger reason, its pace bound) of one request, or the exception the planner raised."""
     try:
         plan = planner.step(req.now, req.state, req.reference, req.neighbours)
     except OmmpError as err:
         return err
-    return plan, planner.trigger.reason
+    return plan, planner.trigger.reason, planner.trigger.max_pace_mps
 
 
 def _serve(conn, config: LocalPlannerConfig, gridmap: Optional[GridMap], ids: Sequence[str]) -> None:

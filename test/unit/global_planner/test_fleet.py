@@ -87,6 +87,17 @@ def test_replan_is_rejected_when_the_local_plan_keeps_its_pace(fleet):
     assert out.choice.t_old_s == pytest.approx(old.weight[40] / out.choice.mean_speed_mps, rel=0.1)
 
 
+def test_a_stalled_robot_is_held_to_its_pace_bound_whatever_its_trajectory_shows(fleet):
+    """Its local plans showed progress (each one moving only after a first interval at rest)
+    that it never made: with the stall's bound the detour wins, as when the plan queues."""
+    old, here = _queued(fleet)
+    fleet.update_local_trajectory("a", _trajectory(old.xy[40:71], 2.0), 2.0)  # 1.5 m in 1.5 s
+    fleet.replan("a", here, BLOCKER, 0.7, max_pace_mps=0.2 / 3.0)
+    assert fleet.wait_idle()
+    out = fleet.outcomes[-1]
+    assert out.choice.use_new and not out.rejected and fleet.revision("a") == 2
+
+
 def test_without_a_fresh_trajectory_the_pace_is_the_recent_progress(fleet):
     old, here = _queued(fleet)
     # an old trajectory that made good progress is ignored (received 3 s before the last state)

@@ -30,6 +30,17 @@ def test_no_progress_raises_it_after_the_threshold_and_reset_lowers_it():
     assert not trig.update(2.05, 10.0, LOCAL, [], 0.65)
 
 
+def test_a_stall_bounds_the_pace_and_a_common_set_does_not():
+    trig = ReplanTrigger(TriggerConfig(stall_time_s=2.0, progress_min_m=0.2))
+    for t in np.arange(0.0, 2.0, 0.05):
+        trig.update(t, 10.0, LOCAL, [], 0.65)
+    assert trig.update(2.0, 10.0, LOCAL, [], 0.65) and trig.max_pace_mps == 0.1  # < 0.2 m in 2 s
+    trig.reset(2.0)
+    assert trig.max_pace_mps is None
+    crossing = np.array([[1.5, -2.0], [1.5, 2.0]])
+    assert trig.update(2.05, 10.0, LOCAL, [crossing], 0.65) and trig.max_pace_mps is None
+
+
 def test_progress_keeps_it_down():
     trig = ReplanTrigger(TriggerConfig(stall_time_s=1.0))
     assert not any(trig.update(t, 10.0 - t, LOCAL, [], 0.65) for t in np.arange(0, 5, 0.05))

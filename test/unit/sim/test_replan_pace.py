@@ -1,0 +1,30 @@
+"""Algorithm 3's T_opti in the simulator: a stalled robot's plans are not taken at their word."""
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from ommp_ros1.local_planner.config import LocalPlannerConfig
+from ommp_ros1.local_planner.plan import SOLVED, LocalPlan
+from ommp_ros1.local_planner.reference import ReferencePath
+from ommp_ros1.sim.fleet import Fleet
+
+
+def _robot(max_pace):
+    """At x = 0 on a straight 20 m path, its last plan claiming 1.5 m in 1.5 s."""
+    times = 0.1 * np.arange(16)
+    states = np.column_stack([np.linspace(0, 1.5, 16), np.zeros(16), np.ones(16), np.ones(16), np.zeros(16)])
+    plan = LocalPlan(times, states, np.zeros((15, 2)), SOLVED)
+    trigger = SimpleNamespace(max_pace_mps=max_pace)
+    return SimpleNamespace(last_plan=plan, reference=ReferencePath.from_arrays([[0, 0], [20, 0]]),
+                           xy=np.zeros(2), planner=SimpleNamespace(trigger=trigger))
+
+
+@pytest.mark.parametrize("bound, pace", [(None, 1.0), (0.2 / 3.0, 0.2 / 3.0)])
+def test_t_opti_takes_the_plans_pace_unless_a_stall_bounds_it(bound, pace):
+    fleet = SimpleNamespace(local_config=LocalPlannerConfig())
+    t_opti, pred = Fleet._optimised_time(fleet, _robot(bound), 20.0)
+    assert pred == pytest.approx(4.5)  # the horizon's reach at 2 m/s + forward_search_m
+    assert t_opti == pytest.approx(pred / pace)
