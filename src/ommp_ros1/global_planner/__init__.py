@@ -9,10 +9,10 @@ from .blockers import Blocker, BlockerTracker
 from .config import AgsConfig, FitConfig, GlobalPlannerConfig, ReplanConfig
 from .distance_table import DistanceTable, neighbour_sets, squared_distances
 from .planner import GlobalPath, GlobalPlanner
-from .replanning import TravelTimeChoice, avoid_cost, choose_path
+from .replanning import TravelTimeChoice, avoid_cost, choose_path, optimised_time
 
 __all__ = [
     "AgsConfig", "FitConfig", "GlobalPlannerConfig", "ReplanConfig", "DistanceTable",
     "neighbour_sets", "squared_distances", "GlobalPath", "GlobalPlanner", "TravelTimeChoice",
-    "avoid_cost", "choose_path", "Blocker", "BlockerTracker",
+    "avoid_cost", "choose_path", "optimised_time", "Blocker", "BlockerTracker",
 ]

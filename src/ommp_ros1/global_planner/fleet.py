@@ -43,7 +43,7 @@ import numpy as np
 from ..errors import NoPathFound, PlannerError
 from .distance_table import DistanceTable
 from .planner import GlobalPath, GlobalPlanner
-from .replanning import TravelTimeChoice, choose_path
+from .replanning import TravelTimeChoice, choose_path, optimised_time
 
 log = logging.getLogger(__name__)
 XY = Tuple[float, float]
@@ -381,9 +381,7 @@ class FleetService:
         pace = _pace(old, track, 0.0 if fresh else 0.5 * cfg.pace_window_s)
         if pace is None:  # nothing to tell the pace: the mean speed (neither path favoured)
             pace = passed / elapsed if passed > 0 and elapsed > 0 else self.v_ref_mps
-        if max_pace_mps is not None and max_pace_mps > 0:
-            pace = min(pace, max_pace_mps)
-        t_opti = min(pred / max(pace, 1e-3), cfg.t_opti_cap_s)
+        t_opti = optimised_time(pred, pace, cfg.t_opti_cap_s, max_pace_mps)
         return choose_path(passed, elapsed, new.length_m, t_opti, remain, pred, v_ref_mps=self.v_ref_mps)
 
     def _adopt(self, robot: str, kind: str, path: GlobalPath) -> Outcome:

@@ -103,6 +103,17 @@ def closed_discs(grid_map: GridMap, centres: np.ndarray, radius_m: float, start_
     return mask
 
 
+def optimised_time(pred_m: float, pace_mps: float, cap_s: float, max_pace_mps: Optional[float] = None) -> float:
+    """Algorithm 3's T_opti [s]: S_pred at the robot's pace along its path, at most ``cap_s``.
+
+    ``max_pace_mps`` (a stall's bound, see ``ReplanTrigger.max_pace_mps``) caps the pace
+    whatever the local plans show; a robot that makes no progress gets ``cap_s``.
+    """
+    if max_pace_mps is not None and max_pace_mps > 0:
+        pace_mps = min(pace_mps, max_pace_mps)
+    return min(pred_m / max(pace_mps, 1e-3), cap_s)
+
+
 @dataclass(frozen=True)
 class TravelTimeChoice:
     """Outcome of the travel-time comparison.

@@ -42,7 +42,7 @@ from typing import Callable, Deque, Dict, List, Optional
 import numpy as np
 
 from ..errors import OmmpError, PlannerError
-from ..global_planner import DistanceTable, GlobalPlanner, GlobalPlannerConfig, choose_path
+from ..global_planner import DistanceTable, GlobalPlanner, GlobalPlannerConfig, choose_path, optimised_time
 from ..local_planner import (SOLVED, LocalPlannerConfig, TrajectoryObstacle,
                              WheelCommandSource, outranks)
 from ..local_planner.config import without_time_limit
@@ -58,8 +58,7 @@ from .yielding import Yielding
 
 LOG = logging.getLogger(__name__)
 _RANK_GAP_M = 1.0e6  # weight offset that makes the fixed order win every comparison [m]
-_KDTREE_FROM = 64
-_T_OPTI_CAP_S = 600.0  # a plan that makes no progress at all [s]  # fleets this large use the k-d tree neighbour query
+_KDTREE_FROM = 64  # fleets this large use the k-d tree neighbour query
 
 
 @dataclass
@@ -401,7 +400,6 @@ class Fleet:
         s_now = ref.project(robot.xy)[0][0]
         progress = max(ref.project(plan.states[-1, :2])[0][0] - s_now, 0.0)
         pace = progress / max(plan.end_time - plan.times[0], 1e-6)
-        bound = robot.planner.trigger.max_pace_mps  # a stall: its plans showed progress it never made
-        if bound is not None:
-            pace = min(pace, bound)
-        return min(pred / max(pace, 1e-3), _T_OPTI_CAP_S), pred
+        # a stall's bound: its plans showed progress it never made
+        t_opti = optimised_time(pred, pace, self.global_config.replan.t_opti_cap_s, robot.planner.trigger.max_pace_mps)
+        return t_opti, pred

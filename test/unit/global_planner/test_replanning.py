@@ -6,7 +6,7 @@ import pytest
 
 from ommp_ros1.errors import NoPathFound
 from ommp_ros1.global_planner import GlobalPlanner, GlobalPlannerConfig, ReplanConfig
-from ommp_ros1.global_planner.replanning import avoid_cost, choose_path
+from ommp_ros1.global_planner.replanning import avoid_cost, choose_path, optimised_time
 
 from .conftest import RADIUS_FREE, disc_clear, island_map
 
@@ -142,3 +142,10 @@ def test_closed_blockers_are_closed_for_search_and_fit_in_penalty_mode():
     assert np.allclose(on_goal.xy, planner.plan("r", START, GOAL).xy)
     with pytest.raises(ValueError, match="closed_xy must be finite"):
         planner.replan("r", START, GOAL, closed_xy=np.array([[np.nan, 1.0]]))
+
+
+def test_t_opti_is_s_pred_at_the_pace_capped_by_a_stall_and_by_the_limit():
+    assert optimised_time(4.5, 1.5, 600.0) == pytest.approx(3.0)
+    assert optimised_time(4.5, 1.5, 600.0, max_pace_mps=0.5) == pytest.approx(9.0)
+    assert optimised_time(4.5, 1.5, 600.0, max_pace_mps=0.0) == pytest.approx(3.0)  # 0: no bound
+    assert optimised_time(4.5, 0.0, 600.0) == 600.0  # no progress at all

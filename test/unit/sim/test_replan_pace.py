@@ -6,6 +6,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from ommp_ros1.global_planner import GlobalPlannerConfig
 from ommp_ros1.local_planner.config import LocalPlannerConfig
 from ommp_ros1.local_planner.plan import SOLVED, LocalPlan
 from ommp_ros1.local_planner.reference import ReferencePath
@@ -24,7 +25,7 @@ def _robot(max_pace):
 
 @pytest.mark.parametrize("bound, pace", [(None, 1.0), (0.2 / 3.0, 0.2 / 3.0)])
 def test_t_opti_takes_the_plans_pace_unless_a_stall_bounds_it(bound, pace):
-    fleet = SimpleNamespace(local_config=LocalPlannerConfig())
+    fleet = SimpleNamespace(local_config=LocalPlannerConfig(), global_config=GlobalPlannerConfig())
     t_opti, pred = Fleet._optimised_time(fleet, _robot(bound), 20.0)
     assert pred == pytest.approx(4.5)  # the horizon's reach at 2 m/s + forward_search_m
     assert t_opti == pytest.approx(pred / pace)
