@@ -19,6 +19,7 @@ SOLVED = "solved"  # a fresh solution of the NLP
 EVADING = "evading"  # a fresh solution of the relaxed NLP (hard barriers as penalties): it could not solve
 FALLBACK = "fallback"  # the previous plan's rest, then braking (solve failed or late)
 BRAKING = "braking"  # a controlled stop (no previous plan, or a stop was asked for)
+AT_REST_MPS = 0.05  # a wheel, or a robot's mean speed, slower than this is at rest [m/s]
 OVERDUE = "overdue"  # the last plan slowed while its successor is overdue (controller; not a solve)
 
 

@@ -34,18 +34,16 @@ from .cylinders import resample, segment_distance
 from .model import NX, discrete_dynamics
 from .nlp import LocalNlp, NlpInput, NlpResult, empty_input
 from .overload import SolveTiming
-from .plan import BRAKING, EVADING, FALLBACK, SOLVED, LocalPlan
+from .plan import AT_REST_MPS, BRAKING, EVADING, FALLBACK, SOLVED, LocalPlan
 from .priority import PriorityMemory, TrajectoryObstacle
 from .reference import ReferencePath
+from .standstill import gets_on, path_warm, standing
 from .static import StaticObstacles
 from .trigger import ReplanTrigger
 
 LOG = logging.getLogger(__name__)
 _TOL = 1e-3  # accepted constraint violation of a returned solution [m]
 _LINE_TOL = 0.02  # the goal line lies this far past the path's end [m]
-_AT_REST_MPS = 0.05  # a neighbour slower than this is at rest (it holds nobody in braking) [m/s]
-_STANDING_M = 0.1  # a plan solved again from the path must get at least this far along it [m]
-_NEAR_END_M = 0.5  # a robot at rest this near its path's end may stand [m]
 
 
 class LocalPlanner:
@@ -105,7 +103,7 @@ class LocalPlanner:
         chosen = self._obstacles(now, state, weight, neighbours, obstacles)
         data, warm_x, warm_u = self._input(now, state, reference, chosen, s_now)
         plan = self._solved_or_late(now, state, reference, chosen, data, warm_x, warm_u, weight)
-        if plan.status == SOLVED and self._standing(plan, reference, s_now) and not np.any(data.hard[:len(chosen)]):
+        if plan.status == SOLVED and standing(plan, reference, s_now) and not np.any(data.hard[:len(chosen)]):
             plan = self._along_path(now, state, reference, chosen, s_now, weight, plan)
         holder = self._release_held(now, state, weight, neighbours) if plan.status != BRAKING else None
         if holder is not None:
@@ -151,7 +149,7 @@ class LocalPlanner:
         if not bar.hold_braking or self.previous is None or self.previous.status != BRAKING:
             return None
         for o in neighbours:
-            if o.committed or o.state0 is None or abs(0.5 * (o.state0[2] + o.state0[3])) <= _AT_REST_MPS:
+            if o.committed or o.state0 is None or abs(0.5 * (o.state0[2] + o.state0[3])) <= AT_REST_MPS:
                 continue
             if self.priority.outranks(o.id, o.weight, weight) and self._distance(o, now, state) <= bar.guard_radius_m:
                 return o.id
@@ -233,48 +231,19 @@ class LocalPlanner:
         data.path_scale = self._path_scale(data, warm_x)
         return data, warm_x, warm_u
 
-    def _standing(self, plan: LocalPlan, reference: ReferencePath, s_now: float) -> bool:
-        """True if ``plan`` starts from rest and stays at rest over its first interval, away from the
-        path's end (where the next solve starts again: a plan that always moves later never moves)."""
-        if reference.s[-1] - s_now < _NEAR_END_M:
-            return False
-        return float(np.max(np.abs(plan.states[:2, 2:4]))) < _AT_REST_MPS
-
-    def _along_path(self, now, state, reference, chosen, s_now, weight, standing: LocalPlan) -> LocalPlan:
-        """The NLP again, warm-started along the path, for a robot whose plan stands with nothing to
-        wait for; its plan if it gets on, else ``standing``.
-
-        A warm start that stands keeps every static half-plane and path reference at the
-        robot's own position: beside a shelf corner the planes there cut off the way round
-        it, the path's turn cost lateral error against the straight tangent at its foot,
-        and the robot stood for good while solving on time (fleet_e2e, eighth session; the
-        sixth session's shelf-corner standstill).
-        """
+    def _along_path(self, now, state, reference, chosen, s_now, weight, stands: LocalPlan) -> LocalPlan:
+        """The NLP again, warm-started along the path (``standstill``), for a robot whose plan
+        stands with nothing to wait for (no hard obstacle, so no relaxed retries either); its
+        plan if it gets on, else ``stands``, with the time of both solves."""
         data, warm_x, warm_u = self._input(now, state, reference, chosen, s_now,
-                                           warm=self._path_warm(state, reference, s_now))
-        result, name, relaxed = self._solve(data, warm_x, warm_u, len(chosen))
-        result.solve_time_s += standing.solve_time_s
-        if not result.success or relaxed or result.solve_time_s > self.config.horizon.solve_time_limit_s:
-            return replace(standing, solve_time_s=result.solve_time_s)
-        plan = self._accept(now, state, data, chosen, result, name, weight)
-        if self._standing(plan, reference, s_now) or reference.arc_length(plan.states[-1, :2]) < s_now + _STANDING_M:
-            return replace(standing, solve_time_s=result.solve_time_s)
-        return plan
-
-    def _path_warm(self, state: np.ndarray, reference: ReferencePath, s_now: float):
-        """(states, controls) driving the path from ``s_now``, speeding up at the limit to full speed."""
-        lim, horizon = self.config.limits, self.config.horizon
-        t = horizon.step_s * np.arange(horizon.matching_points + 1)
-        v0 = min(max(0.5 * (state[2] + state[3]), 0.0), lim.wheel_speed_mps)
-        v = np.minimum(v0 + lim.wheel_accel_mps2 * t, lim.wheel_speed_mps)
-        dist = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * horizon.step_s)])
-        xy, tangent = reference.at(s_now + dist)
-        heading = np.unwrap(np.arctan2(tangent[:, 1], tangent[:, 0]))
-        heading += 2.0 * np.pi * np.round((state[4] - heading[0]) / (2.0 * np.pi))  # the turn nearest the robot's
-        x = np.column_stack([xy, v, v, heading])
-        x[0] = state
-        a = np.diff(v) / horizon.step_s
-        return x, np.column_stack([a, a])
+                                           warm=path_warm(self.config, state, reference, s_now))
+        result, name, _ = self._solve(data, warm_x, warm_u, len(chosen))
+        result.solve_time_s += stands.solve_time_s
+        if result.success and result.solve_time_s <= self.config.horizon.solve_time_limit_s:
+            plan = self._accept(now, state, data, chosen, result, name, weight)
+            if gets_on(plan, reference, s_now):
+                return plan
+        return replace(stands, solve_time_s=result.solve_time_s)
 
     def _recovering(self, planes: np.ndarray, p0: np.ndarray) -> np.ndarray:
         """``planes`` that a robot already too near an obstacle cell can satisfy.
