@@ -115,6 +115,8 @@ def request_problem(msg: ReplanRequest, rid: str, fleet, frame_id: str) -> str:
         return f"replan request on {rid}/replan_request names robot {named!r} ({known}), not {rid}"
     if msg.header.frame_id and msg.header.frame_id.lstrip("/") != frame_id:
         return f"robot {rid}: replan request in frame {msg.header.frame_id!r}, expected {frame_id!r}"
+    if not (math.isfinite(msg.max_pace) and msg.max_pace >= 0):
+        return f"robot {rid}: replan request with max_pace {msg.max_pace} m/s, expected a finite pace >= 0 (0: none)"
     return ""
 
 
@@ -209,8 +211,7 @@ class GlobalPlannerNode:
                           f"{', '.join(map(repr, unknown))} not in this fleet; its regions are still avoided")
         avoid = np.array([[p.x, p.y] for p in msg.avoid], dtype=float).reshape(-1, 2)
         radius: Optional[float] = msg.avoid_radius if msg.avoid_radius > 0 else None
-        pace = msg.max_pace if math.isfinite(msg.max_pace) and msg.max_pace > 0 else None
-        self.service.replan(rid, (msg.pose.x, msg.pose.y), avoid, radius, pace)
+        self.service.replan(rid, (msg.pose.x, msg.pose.y), avoid, radius, msg.max_pace or None)
 
     def _on_trajectory(self, msg: LocalTrajectory, rid: str) -> None:
         if msg.points:
