@@ -37,7 +37,7 @@ from .overload import SolveTiming
 from .plan import AT_REST_MPS, BRAKING, EVADING, FALLBACK, SOLVED, LocalPlan
 from .priority import PriorityMemory, TrajectoryObstacle
 from .reference import ReferencePath
-from .standstill import gets_on, path_warm, standing
+from .standstill import gets_on, path_warm, standing, waits_for
 from .static import StaticObstacles
 from .trigger import ReplanTrigger
 
@@ -103,7 +103,9 @@ class LocalPlanner:
         chosen = self._obstacles(now, state, weight, neighbours, obstacles)
         data, warm_x, warm_u = self._input(now, state, reference, chosen, s_now)
         plan = self._solved_or_late(now, state, reference, chosen, data, warm_x, warm_u, weight)
-        if plan.status == SOLVED and standing(plan, reference, s_now) and not np.any(data.hard[:len(chosen)]):
+        count = len(chosen)
+        if plan.status == SOLVED and standing(plan, reference, s_now) and \
+                not waits_for(data.obs[:count], data.hard[:count]):
             plan = self._along_path(now, state, reference, chosen, s_now, weight, plan)
         holder = self._release_held(now, state, weight, neighbours) if plan.status != BRAKING else None
         if holder is not None:

@@ -5,7 +5,10 @@ later; the next solve starts from rest again and may put the start off once more
 robot stands for good (a failed fleet_e2e run, eighth session: r2 beside a shelf corner for
 140 s). A warm start that stands keeps every static half-plane and path reference at the
 robot's own position; beside a corner those planes cut off the way round it. The planner
-solves such a plan again from :func:`path_warm` (``LocalPlanner._along_path``).
+solves such a plan again from :func:`path_warm` (``LocalPlanner._along_path``), unless a
+hard obstacle moves over the horizon (:func:`waits_for`): then standing may be waiting
+for it to pass. One that stands still (a robot parked at its goal) never will: in
+random-16 a robot stood so beside one parked on its way round it, in open space, for 15 s.
 """
 from __future__ import annotations
 
@@ -27,6 +30,13 @@ def standing(plan: LocalPlan, reference: ReferencePath, s_now: float) -> bool:
     if reference.s[-1] - s_now < NEAR_END_M:
         return False
     return float(np.max(np.abs(plan.states[:2, 2:4]))) < AT_REST_MPS
+
+
+def waits_for(obs: np.ndarray, hard: np.ndarray) -> bool:
+    """True if a hard obstacle moves: its positions ``obs`` (K, N+1, 2) at the matching instants
+    get more than ``GETS_ON_M`` from where it is now (``hard``: (K,) flags)."""
+    moved = np.hypot(*np.moveaxis(obs - obs[:, :1], -1, 0)).max(axis=1, initial=0.0) > GETS_ON_M
+    return bool(np.any(moved & np.asarray(hard, dtype=bool)))
 
 
 def gets_on(plan: LocalPlan, reference: ReferencePath, s_now: float) -> bool:
