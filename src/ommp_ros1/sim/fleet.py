@@ -26,7 +26,8 @@ the wall clock as the node does (and is not repeatable). The solves of one
 period run on ``workers`` processes (``parallel.py``) with the same results.
 
 Arrived robots park and are published as fixed obstacles that everyone goes
-around. ``--priority id`` replaces the paper's weights by a fixed order by
+around; in replans they are closed discs (two radii + 0.3 m), since they never
+move again. ``--priority id`` replaces the paper's weights by a fixed order by
 position in the robots file; the fleet does it by rewriting the weights a
 robot sees relative to its own (see ``_view``).
 """
@@ -59,6 +60,7 @@ from .yielding import Yielding
 LOG = logging.getLogger(__name__)
 _RANK_GAP_M = 1.0e6  # weight offset that makes the fixed order win every comparison [m]
 _KDTREE_FROM = 64  # fleets this large use the k-d tree neighbour query
+_PARKED_EXTRA_M = 0.25  # a replanned path passes a parked robot this far beyond two radii (room to track it)
 
 
 @dataclass
@@ -355,18 +357,24 @@ class Fleet:
         # Algorithm 3's regions: where the higher-priority neighbours will be over the
         # horizon (their trajectories) and the part of their global paths they publish
         # (the "common set" that raised the flag), so the search looks for another way.
-        avoid = []
+        # A parked robot never moves again: a closed disc, as a blocker is over ROS (a penalised
+        # region let the new path pass 0.5 m from it, where its local planner stood for good).
+        avoid, closed = [], []
         for o in inbox.values():
             if o.id == robot.id or not self._outranked_by(robot, o):
                 continue
-            if float(np.min(np.hypot(*(o.xy - robot.xy).T))) <= self.table.radius:
+            if not self.by_id[o.id].active:
+                closed.append(o.xy[0])
+            elif float(np.min(np.hypot(*(o.xy - robot.xy).T))) <= self.table.radius:
                 avoid.append(o.xy)
                 if o.path_xy is not None:
                     avoid.append(o.path_xy)
         avoid_xy = np.concatenate(avoid) if avoid else None
-        goal = robot.spec.goal
+        goal, parked_m = robot.spec.goal, self.global_planner.blocker_radius_m + _PARKED_EXTRA_M
         try:
-            new = self.global_planner.replan(robot.id, robot.xy, (goal.x, goal.y), avoid_xy)
+            new = self.global_planner.replan(robot.id, robot.xy, (goal.x, goal.y), avoid_xy,
+                                             closed_xy=np.array(closed) if closed else None,
+                                             closed_radius_m=parked_m)
         except PlannerError as err:
             self.events.append(ReplanEvent(self.now, robot.id, why, False, error=str(err)))
             robot.planner.trigger.reset(self.now)
