@@ -50,6 +50,12 @@ static:
   sectors: 6
   search_radius_m: 1.5
   margin_m: 0.02
+lanes:  # beyond the paper, opt-in: track a line right of the global path, so robots met head-on pass
+  offset_m: 0.0  # shift to the path's right [m] (0 = the paper: track the path; 0.4 lets 0.35 m robots pass)
+  wall_gap_m: 0.1  # the shifted line keeps this much more than the static clearance [m]
+  slope: 0.5  # the shift changes by at most this much per metre of path
+  smooth_m: 0.5  # ... and is smoothed over this far either side [m]
+  levels: 8  # shifts tried between 0 and offset_m
 solver:
   name: fatrop
   fallback: ipopt

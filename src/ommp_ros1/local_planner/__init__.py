@@ -2,7 +2,8 @@
 
 Modules: ``config`` (LocalPlannerConfig), ``model`` (differential drive),
 ``nlp`` (the NLP and its solvers), ``cylinders`` (oblique-cylinder distances),
-``static`` (map half-planes), ``reference`` (the tracked path), ``priority``
+``static`` (map half-planes), ``reference`` (the tracked path), ``lanes`` (keep right of
+it, opt-in), ``priority``
 (weights and order), ``trigger`` (replan flag, path choice), ``plan``
 (LocalPlan), ``controller`` (fallback, braking, 200 Hz wheel commands),
 ``planner`` (LocalPlanner.step), ``overload`` (late answers, the overload speed cap),

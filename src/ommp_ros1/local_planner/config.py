@@ -151,6 +151,21 @@ class StaticConfig:
 
 
 @dataclass(frozen=True)
+class LanesConfig:
+    """Beyond the paper: keep right of the global path (``lanes``); 0 = track it as the paper does."""
+
+    offset_m: float = 0.0  # shift to the path's right [m]; half of d0 lets robots met head-on pass
+    wall_gap_m: float = 0.1  # the shifted line keeps this much more than the static clearance [m]
+    slope: float = 0.5  # the shift changes by at most this much per metre of path
+    smooth_m: float = 0.5  # ... and is smoothed over this far either side [m]
+    levels: int = 8  # shifts tried between 0 and offset_m
+
+    def validate(self) -> None:
+        if self.offset_m < 0 or self.wall_gap_m < 0 or self.smooth_m < 0 or not self.slope > 0 or self.levels < 1:
+            raise ValueError("lanes: offset_m, wall_gap_m, smooth_m >= 0, slope > 0, levels >= 1")
+
+
+@dataclass(frozen=True)
 class SolverConfig:
     """NLP solver set-up; ``fallback`` is tried when ``name`` fails."""
 
@@ -216,13 +231,14 @@ class LocalPlannerConfig:
     weights: WeightsConfig = field(default_factory=WeightsConfig)
     barrier: BarrierConfig = field(default_factory=BarrierConfig)
     static: StaticConfig = field(default_factory=StaticConfig)
+    lanes: LanesConfig = field(default_factory=LanesConfig)
     solver: SolverConfig = field(default_factory=SolverConfig)
     trigger: TriggerConfig = field(default_factory=TriggerConfig)
     overload: OverloadConfig = field(default_factory=OverloadConfig)
 
     def validate(self) -> None:
         for group in (self.model, self.limits, self.horizon, self.weights, self.barrier,
-                      self.static, self.solver, self.trigger, self.overload):
+                      self.static, self.lanes, self.solver, self.trigger, self.overload):
             group.validate()
         if self.horizon.solve_time_limit_s > 1.0 / self.horizon.solve_hz * 4 + 1e-9:
             raise ValueError("horizon.solve_time_limit_s must not exceed 4 solve periods")

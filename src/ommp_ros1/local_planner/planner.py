@@ -31,6 +31,7 @@ from ..gridmap import GridMap
 from .config import LocalPlannerConfig
 from .controller import braking_plan, fallback_plan
 from .cylinders import resample, segment_distance
+from .lanes import Lanes
 from .model import NX, discrete_dynamics
 from .nlp import LocalNlp, NlpInput, NlpResult, empty_input
 from .overload import SolveTiming
@@ -60,6 +61,7 @@ class LocalPlanner:
         self.config, self.robot_id = config, robot_id
         self.static = StaticObstacles(gridmap, config) if gridmap is not None else None
         self.sectors = config.static.sectors if gridmap is not None else 0
+        self.lanes = Lanes(config.lanes, self.static)
         self.trigger = ReplanTrigger(config.trigger)
         self.priority = PriorityMemory(robot_id, config.barrier.priority_hysteresis_m,
                                        config.barrier.off_plan_hold_s)
@@ -68,6 +70,7 @@ class LocalPlanner:
         self.timing = SolveTiming(config)  # late answers and the overload cap
         self._solvers: Dict[tuple, LocalNlp] = {}
         self._line: Optional[tuple] = None  # (reference, b) of the last goal line
+        self._lane: Optional[tuple] = None  # (reference given, the one tracked: lanes.keep_right)
         # the whole warm-start roll-out in one call (one call per step cost more than the step)
         self._rollout = discrete_dynamics(config.model, config.horizon.step_s).mapaccum(
             config.horizon.matching_points)
@@ -98,6 +101,7 @@ class LocalPlanner:
              obstacles: Sequence[TrajectoryObstacle] = ()) -> LocalPlan:
         """Plan from ``state`` at time ``now`` [s] (see module doc)."""
         state = self._check_state(state)
+        reference = self._in_lane(reference)
         s_now = reference.arc_length(state[:2])  # projected once, for the weight and _input's goal
         weight = reference.remaining(state[:2], s_now)
         chosen = self._obstacles(now, state, weight, neighbours, obstacles)
@@ -121,6 +125,12 @@ class LocalPlanner:
         if plan.status == SOLVED:
             self.last_solved = plan
         return plan
+
+    def _in_lane(self, reference: ReferencePath) -> ReferencePath:
+        """The line tracked beside ``reference`` (``lanes``), made once per reference."""
+        if self._lane is None or self._lane[0] is not reference:
+            self._lane = (reference, self.lanes.of(reference))
+        return self._lane[1]
 
     def _solved_or_late(self, now, state, reference, chosen, data, warm_x, warm_u, weight) -> LocalPlan:
         """This period's plan: the last late answer if it is still valid, else the solve's (or its

@@ -54,6 +54,14 @@ class StaticObstacles:
         dist, _ = self.tree.query(points, k=1, distance_upper_bound=self._touch_m)
         return np.maximum(self._touch_m - np.minimum(dist, self._touch_m), 0.0)
 
+    def keeps_gap(self, points: np.ndarray, gap_m: float) -> np.ndarray:
+        """(n,) True where a robot's disc at ``points`` (n, 2) keeps ``gap_m`` [m] more than the
+        half-planes' clearance from every obstacle cell (conservative: measured to cell centres)."""
+        if self.tree is None:
+            return np.ones(len(points), dtype=bool)
+        dist, _ = self.tree.query(points, k=1, distance_upper_bound=self.clear_m + gap_m + 1e-9)
+        return dist >= self.clear_m + gap_m
+
     def half_planes(self, points: np.ndarray) -> np.ndarray:
         """(len(points), S, 3) half-planes (nx, ny, b); unused ones are (0, 0, -1).
 

@@ -131,6 +131,7 @@ class LocalPlannerNode:
         self.reference = None
         self.trajectories: Dict[str, LocalTrajectory] = {}
         self.paths: Dict[str, tuple] = {}  # rid -> path_arrays of its weighted_path
+        self.lane_paths: Dict[str, tuple] = {}  # rid -> (path_arrays, Lanes, the line it tracks): _lane_of
         self.states: Dict[str, tuple] = {}  # rid -> (receipt time [s], RobotState)
         self.unresponsive: list = []
         self.subs: Dict[str, list] = {}
@@ -235,6 +236,7 @@ class LocalPlannerNode:
             with self.lock:
                 self.trajectories.pop(rid, None)
                 self.paths.pop(rid, None)
+                self.lane_paths.pop(rid, None)
                 self.states.pop(rid, None)
             self.planner.priority.forget(rid)
         for rid in wanted - set(self.subs):
@@ -250,6 +252,21 @@ class LocalPlannerNode:
         with self.lock:
             if rid in self.subs:
                 self.paths[rid] = arrays
+
+    def _lane_of(self, rid: str) -> tuple:
+        """A neighbour's path as the line it tracks (``lanes``), as ``path_arrays``; converted once
+        per path and map (call with the lock held)."""
+        path, lanes = self.paths[rid], self.planner.lanes
+        known = self.lane_paths.get(rid)
+        if known is None or known[0] is not path or known[1] is not lanes:
+            try:
+                line = lanes.points(path[0])
+            except OmmpError as err:  # its non-finite points are the trigger's problem, not ours
+                rospy.logwarn_throttle(5.0, "local_planner %s: %s's path: %s", self.robot_id, rid, err)
+                line = path[0]
+            known = (path, lanes, (line, path[1]))
+            self.lane_paths[rid] = known
+        return known[2]
 
     def _store(self, msg, where) -> None:
         table, rid = where
@@ -284,7 +301,7 @@ class LocalPlannerNode:
             for rid, traj in self.trajectories.items():
                 if rid in gone:  # its last trajectory is where it meant to go, not where it stopped
                     continue
-                ahead = path_ahead(self.paths[rid], traj.weight, reach) if rid in self.paths else None
+                ahead = path_ahead(self._lane_of(rid), traj.weight, reach) if rid in self.paths else None
                 neighbours.append((traj, ahead, self.states.get(rid)))
             silent = [(rid, st) for rid, st in self.states.items()
                       if rid not in gone and not getattr(self.trajectories.get(rid), "points", None)]

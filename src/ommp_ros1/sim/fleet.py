@@ -47,6 +47,8 @@ from ..global_planner import DistanceTable, GlobalPlanner, GlobalPlannerConfig, 
 from ..local_planner import (SOLVED, LocalPlannerConfig, TrajectoryObstacle,
                              WheelCommandSource, outranks)
 from ..local_planner.config import without_time_limit
+from ..local_planner.lanes import Lanes
+from ..local_planner.static import StaticObstacles
 from ..scenario import Scenario
 from .config import SimConfig
 from .deadlock import ProgressField, StallMonitor
@@ -109,6 +111,7 @@ class Fleet:
         self.ticks_per_sample = max(1, int(math.floor(self.config.sample_period_s / self.control_dt + 1e-9)))
         self.pool = PlannerPool(self._planner_config(), scenario.map, [r.id for r in scenario.robots],
                                 self._workers(len(scenario.robots)))
+        self.lanes = Lanes(self.local_config.lanes, StaticObstacles(scenario.map, self.local_config))
         self.robots = [self._robot(i, spec) for i, spec in enumerate(scenario.robots)]
         self.by_id = {r.id: r for r in self.robots}
         comm = self.config.comm_radius_m or self.local_config.barrier.radius_m
@@ -130,7 +133,8 @@ class Fleet:
         lim = self.local_config.limits
         state = np.array([spec.start.x, spec.start.y, 0.0, 0.0, spec.start.yaw])
         plant = Plant(self.local_config.model, lim, state, tolerance=self.config.limit_tolerance)
-        return SimRobot(spec, index, plant, self.pool.planners[spec.id], WheelCommandSource(self.local_config))
+        return SimRobot(spec, index, plant, self.pool.planners[spec.id], WheelCommandSource(self.local_config),
+                        self.lanes)
 
     def _planner_config(self) -> LocalPlannerConfig:
         """The local planners' configuration: with the iteration budget, no wall-clock limit (module doc)."""
@@ -400,7 +404,7 @@ class Fleet:
         little progress and its T_opti grows as the paper's does.
         """
         lcfg = self.local_config
-        plan, ref = robot.last_plan, robot.reference
+        plan, ref = robot.last_plan, robot.lane
         if plan is None:
             return 0.0, 0.0
         reach = lcfg.limits.wheel_speed_mps * lcfg.horizon.step_s * lcfg.horizon.matching_points

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..global_planner import GlobalPath
 from ..local_planner import SOLVED, LocalPlan, LocalPlanner, ReferencePath, TrajectoryObstacle, WheelCommandSource
+from ..local_planner.lanes import Lanes
 from ..scenario import RobotSpec
 from .plant import Plant
 
@@ -48,8 +49,10 @@ class SimRobot:
     plant: Plant
     planner: LocalPlanner  # or a parallel.RemotePlanner standing for one in a worker process
     source: WheelCommandSource
+    lanes: Optional[Lanes] = None  # the line its local planner tracks (None: the path itself)
     path: Optional[GlobalPath] = None
     reference: Optional[ReferencePath] = None
+    lane: Optional[ReferencePath] = None  # what it tracks along ``reference`` (lanes.keep_right)
     path_length_m: Optional[float] = None
     shortest_m: Optional[float] = None
     plan_error: str = ""
@@ -79,7 +82,7 @@ class SimRobot:
         return self.plant.state[:2]
 
     def weight(self) -> float:
-        """Remaining length of the tracked path [m], the priority the local planner uses.
+        """Remaining length of the tracked line [m], the priority the local planner uses.
 
         Kept until the robot moves or its path changes: a period asks for it once per
         neighbour pair, and each projection scans the whole path.
@@ -87,15 +90,16 @@ class SimRobot:
         if self.reference is None:
             return 0.0
         ref, x, y = self._weight_at
-        if ref is not self.reference or x != self.plant.state[0] or y != self.plant.state[1]:
-            self._weight = self.reference.remaining(self.xy)
-            self._weight_at = (self.reference, float(self.plant.state[0]), float(self.plant.state[1]))
+        if ref is not self.lane or x != self.plant.state[0] or y != self.plant.state[1]:
+            self._weight = self.lane.remaining(self.xy)
+            self._weight_at = (self.lane, float(self.plant.state[0]), float(self.plant.state[1]))
         return self._weight
 
     def follow(self, path: GlobalPath) -> None:
         """Track ``path`` from now on."""
         self.path = path
         self.reference = ReferencePath.from_arrays(path.xy, path.s, what=f"robot {self.id} path")
+        self.lane = self.lanes.of(self.reference) if self.lanes is not None else self.reference
 
     def parked_obstacle(self, now: float, radius_m: float) -> TrajectoryObstacle:
         """A robot that no longer drives (arrived, or never planned) as a fixed obstacle.
@@ -107,11 +111,12 @@ class SimRobot:
         return TrajectoryObstacle(self.id, np.array([now, now + PARKED_HOLD_S]), xy, radius_m, None, None)
 
     def published(self, plan: LocalPlan, radius_m: float, speed_mps: float) -> TrajectoryObstacle:
-        """What this robot publishes after a solve: its plan, weight, path ahead and whether it was solved."""
-        s_now = self.reference.project(self.xy)[0][0]
+        """What this robot publishes after a solve: its plan, weight, the line it tracks ahead (its
+        path's part that the replan trigger compares, Algorithm 2) and whether it was solved."""
+        s_now = self.lane.project(self.xy)[0][0]
         reach = s_now + 2 * speed_mps * (plan.end_time - plan.times[0])
-        ahead = (self.reference.s >= s_now) & (self.reference.s <= reach)
-        path = self.reference.xy[ahead]
+        ahead = (self.lane.s >= s_now) & (self.lane.s <= reach)
+        path = self.lane.xy[ahead]
         return TrajectoryObstacle(self.id, plan.times, plan.states[:, :2], radius_m, plan.weight,
                                   path if len(path) else None, committed=plan.status == SOLVED,
                                   state0=plan.states[0].copy())

@@ -19,8 +19,9 @@ def _robot(max_pace):
     states = np.column_stack([np.linspace(0, 1.5, 16), np.zeros(16), np.ones(16), np.ones(16), np.zeros(16)])
     plan = LocalPlan(times, states, np.zeros((15, 2)), SOLVED)
     trigger = SimpleNamespace(max_pace_mps=max_pace)
-    return SimpleNamespace(last_plan=plan, reference=ReferencePath.from_arrays([[0, 0], [20, 0]]),
-                           xy=np.zeros(2), planner=SimpleNamespace(trigger=trigger))
+    path = ReferencePath.from_arrays([[0, 0], [20, 0]])
+    return SimpleNamespace(last_plan=plan, reference=path, lane=path, xy=np.zeros(2),
+                           planner=SimpleNamespace(trigger=trigger))
 
 
 @pytest.mark.parametrize("bound, pace", [(None, 1.0), (0.2 / 3.0, 0.2 / 3.0)])
