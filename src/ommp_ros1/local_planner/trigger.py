@@ -67,7 +67,9 @@ class ReplanTrigger:
             self._best, self._since = remaining_m, now
         if remaining_m < self.config.progress_min_m:
             return self.raised  # at the goal: standing still is progress
-        if not self.raised and now - self._since >= self.config.stall_time_s:
+        # A stall counts even while a common set holds the flag up: near its goal only a stall
+        # gets a robot a new path (the simulator's replan_min_remaining_m), and T_opti its bound.
+        if self.max_pace_mps is None and now - self._since >= self.config.stall_time_s:
             self.raised, self.reason = True, f"no progress for {now - self._since:.1f} s"
             self.max_pace_mps = self.config.progress_min_m / (now - self._since)
         for path in higher_paths:

@@ -41,6 +41,18 @@ def test_a_stall_bounds_the_pace_and_a_common_set_does_not():
     assert trig.update(2.05, 10.0, LOCAL, [crossing], 0.65) and trig.max_pace_mps is None
 
 
+def test_a_stall_under_a_raised_common_set_still_counts():
+    """The flag rose for a common set and no answer lowered it: after stall_time_s without progress
+    it says so and bounds the pace (warehouse-32: r17 stood behind a parked robot, 2 m from its
+    goal, its flag up for a common set, and never asked again)."""
+    trig = ReplanTrigger(TriggerConfig(stall_time_s=2.0, progress_min_m=0.2))
+    crossing = np.array([[1.5, -2.0], [1.5, 2.0]])
+    for t in np.arange(0.0, 2.0, 0.05):
+        assert trig.update(t, 10.0, LOCAL, [crossing], 0.65) and trig.max_pace_mps is None
+    assert trig.update(2.0, 10.0, LOCAL, [crossing], 0.65)
+    assert "no progress" in trig.reason and trig.max_pace_mps == 0.1
+
+
 def test_progress_keeps_it_down():
     trig = ReplanTrigger(TriggerConfig(stall_time_s=1.0))
     assert not any(trig.update(t, 10.0 - t, LOCAL, [], 0.65) for t in np.arange(0, 5, 0.05))
