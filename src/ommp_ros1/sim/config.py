@@ -34,7 +34,8 @@ class SimConfig:
         replan_cooldown_s: a robot asks the global planner at most this often [s].
         replan_min_remaining_m: no replanning with less than this left to drive [m]:
             near its goal a detour cannot pay off, and a new path of a few
-            centimetres from a moving robot leaves it no room to stop.
+            centimetres from a moving robot leaves it no room to stop. A robot
+            whose flag a stall raised replans however near it is.
         arrival_tolerance_m: a robot has arrived within this distance of its goal [m] ...
         arrival_speed_mps: ... with both wheels slower than this [m/s].
         stall_time_s: no robot's distance to its goal dropping by ``progress_min_m``

@@ -344,7 +344,10 @@ class Fleet:
             return
         if self.now - robot.last_request < self.config.replan_cooldown_s:
             return
-        if robot.weight() < self.config.replan_min_remaining_m:
+        # Near its goal a detour does not pay off, unless the robot stalled: behind a robot parked
+        # on its way (warehouse-32's staging rows) nothing else ever moves it.
+        stalled = robot.planner.trigger.max_pace_mps is not None
+        if robot.weight() < self.config.replan_min_remaining_m and not stalled:
             return
         robot.last_request = self.now
         self._pending[robot.id] = robot.planner.trigger.reason
