@@ -47,7 +47,7 @@ class Lanes:
 
     def points(self, xy: np.ndarray) -> np.ndarray:
         """The tracked line's points for a path's points ``xy`` (n, 2), one for one."""
-        if len(xy) < 3:
+        if len(xy) < 3 or self.config.offset_m <= 0:
             return xy
         return self.of(ReferencePath.from_arrays(xy, what="neighbour path")).xy
 

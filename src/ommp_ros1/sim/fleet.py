@@ -111,7 +111,8 @@ class Fleet:
         self.ticks_per_sample = max(1, int(math.floor(self.config.sample_period_s / self.control_dt + 1e-9)))
         self.pool = PlannerPool(self._planner_config(), scenario.map, [r.id for r in scenario.robots],
                                 self._workers(len(scenario.robots)))
-        self.lanes = Lanes(self.local_config.lanes, StaticObstacles(scenario.map, self.local_config))
+        lanes = self.local_config.lanes  # the map's obstacle tree only when lanes are on (start-up)
+        self.lanes = Lanes(lanes, StaticObstacles(scenario.map, self.local_config) if lanes.offset_m > 0 else None)
         self.robots = [self._robot(i, spec) for i, spec in enumerate(scenario.robots)]
         self.by_id = {r.id: r for r in self.robots}
         comm = self.config.comm_radius_m or self.local_config.barrier.radius_m
