@@ -8,6 +8,7 @@ priority: remaining          # remaining (the paper) | id (fixed order, for comp
 replan: true                 # Algorithm 3 (--no-replan switches it off)
 replan_cooldown_s: 2.0       # at most one replan request per robot this often
 replan_min_remaining_m: 3.0  # no replanning this close to the goal, unless the robot stalled
+parked_margin_m: 0.15        # a parked robot is a closed disc of two radii + this in replans
 arrival_tolerance_m: 0.15    # arrived: this close to the goal ...
 arrival_speed_mps: 0.1       # ... and both wheels slower than this
 stall_time_s: 15.0           # no robot got 0.2 m nearer its goal for this long: deadlock / livelock

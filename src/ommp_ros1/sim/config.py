@@ -36,6 +36,10 @@ class SimConfig:
             near its goal a detour cannot pay off, and a new path of a few
             centimetres from a moving robot leaves it no room to stop. A robot
             whose flag a stall raised replans however near it is.
+        parked_margin_m: a robot parked at its goal is a closed disc of two radii
+            plus this [m] in every replan: 0.05 let paths graze d0 and robots stood
+            beside parked ones (random-16); 0.3 closed the way to goals behind
+            warehouse-32's staging rows.
         arrival_tolerance_m: a robot has arrived within this distance of its goal [m] ...
         arrival_speed_mps: ... with both wheels slower than this [m/s].
         stall_time_s: no robot's distance to its goal dropping by ``progress_min_m``
@@ -63,6 +67,7 @@ class SimConfig:
     replan: bool = True
     replan_cooldown_s: float = 2.0
     replan_min_remaining_m: float = 3.0
+    parked_margin_m: float = 0.15
     arrival_tolerance_m: float = 0.15
     arrival_speed_mps: float = 0.1
     stall_time_s: float = 15.0
@@ -87,7 +92,7 @@ class SimConfig:
         if self.priority not in PRIORITIES:
             raise ValueError(f"priority must be one of {', '.join(PRIORITIES)}, got {self.priority!r}")
         for name in ("replan_cooldown_s", "replan_min_remaining_m", "arrival_tolerance_m", "arrival_speed_mps", "stall_time_s",
-                     "progress_min_m", "progress_cell_m", "yield_after_s"):
+                     "progress_min_m", "progress_cell_m", "yield_after_s", "parked_margin_m"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
         if self.solve_budget not in BUDGETS:

@@ -26,7 +26,7 @@ the wall clock as the node does (and is not repeatable). The solves of one
 period run on ``workers`` processes (``parallel.py``) with the same results.
 
 Arrived robots park and are published as fixed obstacles that everyone goes
-around; in replans they are closed discs (two radii + 0.15 m), since they never
+around; in replans they are closed discs (two radii + ``parked_margin_m``), since they never
 move again. ``--priority id`` replaces the paper's weights by a fixed order by
 position in the robots file; the fleet does it by rewriting the weights a
 robot sees relative to its own (see ``_view``).
@@ -62,7 +62,6 @@ from .yielding import Yielding
 LOG = logging.getLogger(__name__)
 _RANK_GAP_M = 1.0e6  # weight offset that makes the fixed order win every comparison [m]
 _KDTREE_FROM = 64  # fleets this large use the k-d tree neighbour query
-_PARKED_EXTRA_M = 0.1  # a replanned path passes a parked robot this far beyond two radii (room to track it)
 
 
 @dataclass
@@ -378,7 +377,7 @@ class Fleet:
                 if o.path_xy is not None:
                     avoid.append(o.path_xy)
         avoid_xy = np.concatenate(avoid) if avoid else None
-        goal, parked_m = robot.spec.goal, self.global_planner.blocker_radius_m + _PARKED_EXTRA_M
+        goal, parked_m = robot.spec.goal, 2 * self.scenario.robot_radius + self.config.parked_margin_m
         try:
             new = self.global_planner.replan(robot.id, robot.xy, (goal.x, goal.y), avoid_xy,
                                              closed_xy=np.array(closed) if closed else None,

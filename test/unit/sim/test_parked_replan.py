@@ -12,7 +12,7 @@ from .simhelpers import scene
 def test_a_replan_closes_a_disc_round_a_parked_robot():
     """``parker`` arrives at once (its goal is its start); ``low``'s path runs through it. A penalised
     region let a new path pass under d0 (random-16: 0.48 m), where low's NLP stood beside it; the
-    closed disc (two radii + 0.15 m) keeps the new path outside it."""
+    closed disc (two radii + parked_margin_m, 0.15 m) keeps the new path outside it."""
     scenario = scene("parked", 10.0, 4.0, [], [("low", (1.0, 2.0, 0.0), (9.0, 2.0, 0.0)),
                                                 ("parker", (5.0, 2.0, 0.0), (5.0, 2.0, 0.0))])
     fleet = Fleet(scenario, SimConfig(max_time_s=0.2, replan=False))
