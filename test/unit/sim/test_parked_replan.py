@@ -27,3 +27,8 @@ def test_a_replan_closes_a_disc_round_a_parked_robot():
     assert np.allclose(kwargs["closed_xy"], [[5.0, 2.0]]) and kwargs["closed_radius_m"] == pytest.approx(radius)
     gap = float(np.min(np.hypot(*(path.xy - [5.0, 2.0]).T)))
     assert gap > radius, gap
+
+
+def test_a_margin_that_is_not_positive_is_named():
+    with pytest.raises(ValueError, match="parked_margin_m must be > 0"):
+        SimConfig(parked_margin_m=-0.1).validate()
