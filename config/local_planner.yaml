@@ -29,6 +29,7 @@ barrier:
   hard_radius_m: 5.0
   radius_m: 8.0
   hard_within_reach: false  # beyond the paper, opt-in: also hard beyond R_l when it can meet this robot inside the horizon
+  terminal_stop: true  # beyond the paper: a plan ends where it can still brake short of d0 behind each hard obstacle
   c0: 20.0
   c1: 1.0
   c2: 1.0

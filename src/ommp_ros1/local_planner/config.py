@@ -117,6 +117,11 @@ class BarrierConfig:
     # horizon (a head-on pair at 2 m/s: from 6.75 m). Fewer collisions at 16 robots, slower
     # and the longest robot disturbed at 8 (README, Fleet safety).
     hard_within_reach: bool = False
+    # Beyond the paper: at the horizon's end the robot can still brake to rest short of d0
+    # from each hard obstacle's last predicted position, less the distance that obstacle
+    # needs to brake from its predicted speed away from the robot (a safe following gap).
+    # Without it a plan may end at d0 at full speed behind a slower robot (README, Fleet safety).
+    terminal_stop: bool = True
     max_obstacles: int = 10  # K: slots in the NLP (nearest ones are kept)
     slot_buckets: Tuple[int, ...] = (0, 2, 5, 10)  # one solver per bucket, smallest that fits
 

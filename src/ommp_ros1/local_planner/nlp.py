@@ -18,7 +18,9 @@ Constraints of stage k, in this order:
      soft, absent or beyond R_l get a lower bound of -inf;
   4. k >= 1: static half-planes ``n . p_k >= b`` from the map (sets k-1 and k,
      so the chord p_{k-1} -> p_k stays in the half-planes of its end points),
-     then the goal line ``t . p_k <= b`` (no overshoot past the path's end).
+     then the goal line ``t . p_k <= b`` (no overshoot past the path's end);
+  5. stage N only, with ``barrier.terminal_stop``: for each slot (hard ones
+     bound), braking room at the horizon's end (see ``LocalNlp._stoppable``).
 Bounds (Eq. d, e): |a| <= a_lim, |v_r|, |v_l| <= v_lim.
 
 Cost (Eq. a): time (minus the progress along the path at every stage, so
@@ -196,6 +198,9 @@ class LocalNlp:
         w.append(xs[n])
         g.append(self._planes(P, n, xs[n][:2]))
         eq += [False] * (2 * s_sec + 1)
+        if k_slots and cfg.barrier.terminal_stop:
+            g.append(self._stoppable(P, xs[n]))
+            eq += [False] * k_slots
         pn = xs[n][:2] - P.goal
         cost += self._tracking(P, n, xs[n][:2]) + cfg.weights.terminal * ca.dot(pn, pn)
         cost += cfg.weights.stop * P.stop * ca.dot(xs[n][2:4], xs[n][2:4])
@@ -211,6 +216,28 @@ class LocalNlp:
         """Segment distances (K,) of interval [k, k+1] to every slot."""
         return ca.vertcat(*[segment_distance_sx(p_a - P.obs(j, k), p_b - P.obs(j, k + 1))
                             for j in range(self.slots)])
+
+    def _stoppable(self, P: "_Params", x: ca.SX) -> ca.SX:
+        """Margins (K,) >= 0 when, from the last state ``x``, braking along the line to each
+        slot's last position stops short of d0, counting the braking distance the slot has
+        from its last predicted speed away from the robot (the two brake alike).
+
+        A robot already inside d0 (B(-1) < 0) is held only to not getting deeper, like
+        the CBF's recovery. Followers at equal speed keep d0, a robot closing on a slower
+        one keeps the difference of their braking distances as well.
+        """
+        n, h = self.n, self.config.horizon.step_s
+        brake = 2.0 * self.config.limits.wheel_accel_mps2
+        v = 0.5 * (x[2] + x[3])
+        mine = v * ca.vertcat(ca.cos(x[4]), ca.sin(x[4]))
+        rows = []
+        for j in range(self.slots):
+            rel = P.obs(j, n) - x[:2]
+            dist = ca.sqrt(ca.sumsqr(rel) + 1e-12)
+            towards = ca.fmax(ca.dot(mine, rel) / dist, 0.0)
+            away = ca.fmax(ca.dot(P.obs(j, n) - P.obs(j, n - 1), rel) / (h * dist), 0.0)
+            rows.append(dist - P.d0[j] - (towards * towards - away * away) / brake - ca.fmin(P.b_prev[j], 0.0))
+        return ca.vertcat(*rows)
 
     def _point_distances(self, P: "_Params", k: int, p: ca.SX) -> ca.SX:
         """Distances (K,) from matching point k to every slot's position at that instant."""
@@ -260,6 +287,8 @@ class LocalNlp:
             rows.append(np.arange(idx, idx + self.slots))
             idx += self.slots + (2 * self.sectors + 1 if k >= 1 else 0)
         self._cbf_rows = np.array(rows, dtype=int).reshape(self.n, self.slots)
+        stop = self.slots if self.slots and self.config.barrier.terminal_stop else 0
+        self._stop_rows = np.arange(len(eq) - stop, len(eq))
 
     def _cache_key(self, problem: str) -> str:
         """Hash of everything the generated code depends on: the serialized problem itself
@@ -280,7 +309,10 @@ class LocalNlp:
         x0 = self._pack(warm_states, warm_controls)
         lbg = self.lbg0.copy()
         if self.slots:
-            lbg[self._cbf_rows[:, ~np.asarray(data.hard, dtype=bool)]] = _SOFT_LB
+            soft = ~np.asarray(data.hard, dtype=bool)
+            lbg[self._cbf_rows[:, soft]] = _SOFT_LB
+            if len(self._stop_rows):
+                lbg[self._stop_rows[soft]] = _SOFT_LB
         lbx, ubx = self._speed_bounds(data)
         args = dict(x0=x0, p=self.params.pack(data), lbx=lbx, ubx=ubx, lbg=lbg, ubg=self.ubg0)
         if self.solver_name == "ipopt" and self._lam is not None:
@@ -352,7 +384,7 @@ class _Built:
     kept); a LocalNlp's own state (Ipopt's multipliers) stays in it.
     """
 
-    _NAMES = ("params", "equality", "_constraints", "solver", "lbx", "ubx", "lbg0", "ubg0", "_cbf_rows")
+    _NAMES = ("params", "equality", "_constraints", "solver", "lbx", "ubx", "lbg0", "ubg0", "_cbf_rows", "_stop_rows")
 
     def __init__(self, nlp: "LocalNlp") -> None:
         self.parts = {name: getattr(nlp, name) for name in self._NAMES}
