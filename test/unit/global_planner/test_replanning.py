@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ommp_ros1.errors import NoPathFound
+from ommp_ros1.errors import FitError, NoPathFound
 from ommp_ros1.global_planner import GlobalPlanner, GlobalPlannerConfig, ReplanConfig
 from ommp_ros1.global_planner.replanning import avoid_cost, choose_path, optimised_time
 
@@ -149,3 +149,17 @@ def test_t_opti_is_s_pred_at_the_pace_capped_by_a_stall_and_by_the_limit():
     assert optimised_time(4.5, 1.5, 600.0, max_pace_mps=0.5) == pytest.approx(9.0)
     assert optimised_time(4.5, 1.5, 600.0, max_pace_mps=0.0) == pytest.approx(3.0)  # 0: no bound
     assert optimised_time(4.5, 0.0, 600.0) == 600.0  # no progress at all
+
+
+@pytest.mark.xfail(strict=True, raises=FitError, reason="known: the fit cannot leave a parked robot's disc beside a block "
+                                       "(README, Fleet safety, tenth session)")
+def test_a_robot_inside_a_parked_robots_disc_beside_a_block_gets_a_path():
+    """random-16 seed 5's r6 stood 0.755 m from r8 parked on its way (inside r8's 0.85 m disc), a
+    block's corner 0.4 m to its north; every replan failed in the fit, the search had a path."""
+    from dataclasses import replace
+    from ommp_ros1.scenario import load_named
+    scenario = load_named("random", 16)
+    planner = GlobalPlanner(scenario.map, replace(GlobalPlannerConfig(), robot_radius_m=scenario.robot_radius))
+    parked = np.array([[4.28, 6.08]])
+    path = planner.replan("r6", (4.71, 6.70), (1.07, 5.28), closed_xy=parked, closed_radius_m=0.85)
+    assert np.hypot(*(path.xy - parked[0]).T).min() >= 0.75 - 1e-9
