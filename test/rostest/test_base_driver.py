@@ -117,8 +117,11 @@ class FaultTest(unittest.TestCase):
     def test_1_reboot_trips_the_feedback_watchdog_and_is_re_enabled(self):
         f = FIXTURE
         f.wait(f.running, 20.0, "driver running in CAN mode")
+        # A fault may already be counted from start-up (the driver up before the base): waiting
+        # for ">= 1" then passed at once and the test drove into the reboot's silence.
+        before = int(f.diag.get("count_feedback_faults", 0))
         rospy.Publisher("fake_base/reboot", Empty, queue_size=1, latch=True).publish(Empty())
-        f.wait(lambda: int(f.diag.get("count_feedback_faults", 0)) >= 1, 5.0, "a feedback fault")
+        f.wait(lambda: int(f.diag.get("count_feedback_faults", 0)) > before, 5.0, "a feedback fault")
         f.wait(f.running, 5.0, "re-enabled after the reboot")
         start = f.position()
         f.drive(0.3, 0.3, 1.0)
