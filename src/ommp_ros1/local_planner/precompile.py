@@ -21,7 +21,7 @@ import numpy as np
 from ..config import from_dict, load_yaml
 from ..gridmap import GridMap
 from .config import LocalPlannerConfig
-from .nlp import cache_dir
+from .solvers import cache_dir
 from .planner import LocalPlanner
 
 LOG = logging.getLogger(__name__)

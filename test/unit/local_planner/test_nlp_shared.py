@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from ommp_ros1.local_planner import nlp as nlpmod
+from ommp_ros1.local_planner.solvers import solver_options
 from ommp_ros1.local_planner.nlp import LocalNlp
 
 from nlphelpers import crossing_input, warm
@@ -66,9 +67,9 @@ def test_a_solve_does_not_depend_on_earlier_solves_of_others(config, name):
 
 
 def test_infinite_limit_has_no_wall_time_stop(config):
-    opts = nlpmod._solver_options("ipopt", [], config)
+    opts = solver_options("ipopt", [], config)
     assert opts["ipopt"]["max_wall_time"] == config.horizon.solve_time_limit_s
     free = dataclasses.replace(config, horizon=dataclasses.replace(config.horizon, solve_time_limit_s=math.inf))
-    opts = nlpmod._solver_options("ipopt", [], free)
+    opts = solver_options("ipopt", [], free)
     assert "max_wall_time" not in opts["ipopt"]
     assert opts["ipopt"]["max_iter"] == config.solver.max_iter
