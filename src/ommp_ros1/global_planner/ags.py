@@ -3,9 +3,10 @@
 ``GridSearch`` wraps python-tcod's compiled A* (``tcod.path.Pathfinder`` on a
 ``CustomGraph``): 8-connected, octile step costs (29 straight, 41 diagonal, i.e.
 1 : 1.4138), and no corner cutting (a diagonal step needs both cells it passes
-between to be free), so the polyline through the cell centres of a path stays in
-free cells. A cell's node cost multiplies the step cost of entering it: 1 for a
-free cell, 0 for an obstacle, more for penalised cells.
+between to be free, and open when the caller names cells its fit checks as closed),
+so the polyline through the cell centres of a path stays in the cells the fit
+accepts. A cell's node cost multiplies the step cost of entering it: 1 for a free
+cell, 0 for an obstacle or a closed cell, more for penalised cells.
 
 ``augmented_search`` runs order 1 (plain A*) and then, for each higher order, A*
 again with discs around the turning points of every lower order as virtual
@@ -39,6 +40,7 @@ STRAIGHT = 29
 DIAGONAL = 41
 Cell = Tuple[int, int]
 Window = Tuple[int, int, int, int]  # row0, row1, col0, col1 (half-open)
+Conditions = Dict[Tuple[int, int], np.ndarray]  # per step (dr, dc): where it may be taken
 _UNREACHED = np.iinfo(np.int32).max
 
 
@@ -66,12 +68,12 @@ class GridSearch:
         # A diagonal step from (r, c) to (r+dr, c+dc) passes between (r+dr, c) and
         # (r, c+dc); both must be free (np.roll wraps, but the wrapped edges lead
         # off the grid and tcod skips them).
-        self._diagonal_ok = {
+        self._step_ok = {
             (dr, dc): np.roll(self.free, -dr, 0) & np.roll(self.free, -dc, 1)
             for dr in (-1, 1) for dc in (-1, 1)
         }
         self._lock = threading.Lock()
-        self._crops: "OrderedDict[Window, Dict[Tuple[int, int], np.ndarray]]" = OrderedDict()
+        self._crops: "OrderedDict[Window, Conditions]" = OrderedDict()
         # No corner cutting makes 8-connected reachability equal 4-connectivity.
         _, labels = cv2.connectedComponents(self.free.astype(np.uint8), connectivity=4)
         self.labels = labels
@@ -92,15 +94,15 @@ class GridSearch:
         hi = np.minimum(cells.max(axis=0) + margin_cells + 1, self.shape)
         return int(lo[0]), int(hi[0]), int(lo[1]), int(hi[1])
 
-    def _conditions(self, window: Window) -> Dict[Tuple[int, int], np.ndarray]:
-        """The diagonal-step conditions cropped to ``window`` (the orders of one robot share it)."""
+    def _conditions(self, window: Window) -> Conditions:
+        """The step conditions cropped to ``window`` (the orders of one robot share it)."""
         with self._lock:
             found = self._crops.get(window)
             if found is not None:
                 self._crops.move_to_end(window)
                 return found
         r0, r1, c0, c1 = window
-        found = {k: np.ascontiguousarray(v[r0:r1, c0:c1]) for k, v in self._diagonal_ok.items()}
+        found = {k: np.ascontiguousarray(v[r0:r1, c0:c1]) for k, v in self._step_ok.items()}
         with self._lock:
             self._crops[window] = found
             while len(self._crops) > 8:
@@ -108,7 +110,7 @@ class GridSearch:
         return found
 
     def search(self, start: Cell, goal: Cell, cost: Optional[np.ndarray] = None,
-               window: Optional[Window] = None) -> Optional[np.ndarray]:
+               window: Optional[Window] = None, open_: Optional[np.ndarray] = None) -> Optional[np.ndarray]:
         """Cheapest 8-connected path from ``start`` to ``goal``.
 
         Args:
@@ -116,6 +118,8 @@ class GridSearch:
             cost: int32 node costs (0 = blocked), of the grid's shape or already cropped
                 to ``window``; default ``base_cost``.
             window: restrict the search to this box; default the whole grid.
+            open_: bool mask of the grid's shape; diagonal steps must not pass its False
+                cells (cells the caller's fit checks as closed, e.g. a blocker's disc).
 
         Returns:
             int (n, 2) cells from start to goal inclusive, or None if none exists.
@@ -125,6 +129,8 @@ class GridSearch:
         # a cost array of the window's own shape is already cropped
         crop = np.ascontiguousarray(cost if cost.shape == (r1 - r0, c1 - c0) else cost[r0:r1, c0:c1])
         conditions = self._conditions((r0, r1, c0, c1))
+        if open_ is not None:
+            conditions = open_sides(conditions, open_[r0:r1, c0:c1])
         graph = tcod.path.CustomGraph(crop.shape)
         for dr in (-1, 0, 1):
             for dc in (-1, 0, 1):
@@ -144,6 +150,19 @@ class GridSearch:
         if finder.distance[local_goal] == _UNREACHED or len(path) == 0:
             return None
         return path.astype(np.int64) + np.array([r0, c0])
+
+
+def open_sides(conditions: Conditions, open_: np.ndarray) -> Conditions:
+    """The diagonal-step conditions with both cells beside each step also ``open_``.
+
+    The static conditions know only the map; a blocker's disc closes cells for the
+    fit's collision check as well, and a step cutting one's corner gives a polyline
+    that check rejects: the fit's refinement draws the curve onto it and cannot
+    converge. (AGS's turning-point discs are left out: the fit never checks them.)
+    ``np.roll`` wraps, but the wrapped edges lead off the window and tcod skips them.
+    """
+    return {(dr, dc): np.ascontiguousarray(ok & np.roll(open_, -dr, 0) & np.roll(open_, -dc, 1))
+            if dr and dc else ok for (dr, dc), ok in conditions.items()}
 
 
 def coarsen_min(values: np.ndarray, factor: int) -> np.ndarray:
@@ -220,7 +239,8 @@ def _penalised(base: np.ndarray, mask: np.ndarray, window: Window, value: int) -
 
 
 def _higher_order(grid: GridSearch, start: Cell, goal: Cell, base: np.ndarray, mask: np.ndarray,
-                  window: Window, penalty: int, fits: Callable[[np.ndarray], bool]) -> Optional[np.ndarray]:
+                  window: Window, penalty: int, fits: Callable[[np.ndarray], bool],
+                  open_: Optional[np.ndarray]) -> Optional[np.ndarray]:
     """One higher-order search, or None when its path does not ``fit`` (too long or too dear).
 
     The paper treats turning points as obstacles; where those walls would cut the
@@ -231,33 +251,34 @@ def _higher_order(grid: GridSearch, start: Cell, goal: Cell, base: np.ndarray, m
     closed = _penalised(base, mask, window, 0)
     _, labels = cv2.connectedComponents((closed > 0).astype(np.uint8), connectivity=4)
     if labels[start[0] - r0, start[1] - c0] == labels[goal[0] - r0, goal[1] - c0]:
-        path = grid.search(start, goal, closed, window)
+        path = grid.search(start, goal, closed, window, open_)
         if path is not None and fits(path):
             return path
     if penalty <= 1:
         return None
-    path = grid.search(start, goal, _penalised(base, mask, window, penalty), window)
+    path = grid.search(start, goal, _penalised(base, mask, window, penalty), window, open_)
     return path if path is not None and fits(path) else None
 
 
 def _first_order(grid: GridSearch, start: Cell, goal: Cell, base: np.ndarray, margin: int,
-                 raised: bool) -> Optional[np.ndarray]:
+                 raised: bool, open_: Optional[np.ndarray]) -> Optional[np.ndarray]:
     """Order 1: A* in the box around start and goal, the whole grid when the box has no path.
 
     With raised costs, a box path that enters a raised cell is checked against the
     whole grid too: the way round a penalised region may leave the box.
     """
-    first = grid.search(start, goal, base, grid.window_around(np.array([start, goal]), margin))
+    first = grid.search(start, goal, base, grid.window_around(np.array([start, goal]), margin), open_)
     if first is not None and raised and int(base[first[:, 0], first[:, 1]].max()) > 1:
-        whole = grid.search(start, goal, base)
+        whole = grid.search(start, goal, base, open_=open_)
         if whole is not None and path_cost(whole, base) < path_cost(first, base):
             first = whole
-    return first if first is not None else grid.search(start, goal, base)
+    return first if first is not None else grid.search(start, goal, base, open_=open_)
 
 
 def augmented_search(grid: GridSearch, start: Cell, goal: Cell, cfg: AgsConfig,
                      resolution: float, cost: Optional[np.ndarray] = None,
-                     clearance: Optional[np.ndarray] = None) -> List[np.ndarray]:
+                     clearance: Optional[np.ndarray] = None,
+                     open_: Optional[np.ndarray] = None) -> List[np.ndarray]:
     """Run AGS orders 1..``cfg.order`` from ``start`` to ``goal``.
 
     Args:
@@ -269,6 +290,7 @@ def augmented_search(grid: GridSearch, start: Cell, goal: Cell, cfg: AgsConfig,
         clearance: distance to obstacles [m] per cell of the grid; when given, an order
             whose path comes closer to obstacles than the previous order's keeps the
             previous path (bending away from one corner must not graze another).
+        open_: cells besides the map's that the fit checks, for ``GridSearch.search``.
 
     Returns:
         One cell path (n_k, 2) per order, order 1 first; empty if no path exists.
@@ -276,7 +298,7 @@ def augmented_search(grid: GridSearch, start: Cell, goal: Cell, cfg: AgsConfig,
     base = grid.base_cost if cost is None else cost
     raised = cost is not None and int(base.max(initial=0)) > 1
     margin = int(math.ceil(cfg.window_margin_m / resolution))
-    first = _first_order(grid, start, goal, base, margin, raised)
+    first = _first_order(grid, start, goal, base, margin, raised, open_)
     if first is None:
         return []
     paths = [first]
@@ -301,7 +323,7 @@ def augmented_search(grid: GridSearch, start: Cell, goal: Cell, cfg: AgsConfig,
         if len(points):  # a straight line has nothing to bend away from
             mask = penalty_mask(grid.shape, points, kernel, window, keep=(start, goal))
             path = _higher_order(grid, start, goal, base, mask, window,
-                                 int(round(cfg.penalty_cost)), fits)
+                                 int(round(cfg.penalty_cost)), fits, open_)
         if path is not None and clearance is not None and (
                 clearance[path[:, 0], path[:, 1]].min() < clearance[paths[-1][:, 0], paths[-1][:, 1]].min()):
             path = None

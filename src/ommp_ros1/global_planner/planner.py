@@ -299,7 +299,7 @@ class GlobalPlanner:
                 raise ValueError(f"region_radius_m must be finite and >= 0, got {region_radius_m}")
             cfg = replace(cfg, region_radius_m=float(region_radius_m))
         cost = avoid_cost(self.map, self.grid.base_cost, avoid_xy, cfg, keep=(start_cell, goal_cell))
-        checker = self.checker
+        checker, open_ = self.checker, None
         if closed_xy is not None and len(closed_xy):
             closed_xy = np.asarray(closed_xy, dtype=float).reshape(-1, 2)
             if not np.isfinite(closed_xy).all():
@@ -307,8 +307,8 @@ class GlobalPlanner:
             radius = self.blocker_radius_m if closed_radius_m is None else float(closed_radius_m)
             mask = closed_discs(self.map, closed_xy, radius, _xy(position), _xy(goal))
             cost[mask] = 0
-            checker = GridChecker(self.free & ~mask, self.map.world_to_cell, self.map.resolution)
-        return self._plan(robot, position, goal, cost, checker, ends)
+            checker, open_ = GridChecker(self.free & ~mask, self.map.world_to_cell, self.map.resolution), ~mask
+        return self._plan(robot, position, goal, cost, checker, ends, open_)
 
     @property
     def blocker_radius_m(self) -> float:
@@ -343,7 +343,7 @@ class GlobalPlanner:
 
     def _plan(self, robot: str, start: PoseLike, goal: PoseLike,
               cost: Optional[np.ndarray], checker: Optional[GridChecker] = None,
-              ends: Optional[Tuple[End, End]] = None) -> GlobalPath:
+              ends: Optional[Tuple[End, End]] = None, open_: Optional[np.ndarray] = None) -> GlobalPath:
         t0 = time.perf_counter()
         if ends is None:
             ends = self.end_cell(robot, "start", start), self.end_cell(robot, "goal", goal)
@@ -351,7 +351,7 @@ class GlobalPlanner:
         if not self.grid.connected(start_cell, goal_cell):  # the map alone cuts them apart
             raise NoPathFound(f"robot {robot}: goal cell {goal_cell} cannot be reached from start "
                               f"cell {start_cell}", robot=robot, cell=goal_cell)
-        paths, orders = self._search(start_cell, goal_cell, cost)
+        paths, orders = self._search(start_cell, goal_cell, cost, open_)
         if not paths:
             raise NoPathFound(f"robot {robot}: no path from start cell {start_cell} to goal cell "
                               f"{goal_cell} avoiding the given regions", robot=robot, cell=goal_cell)
@@ -379,8 +379,12 @@ class GlobalPlanner:
         x, y = self.map.cell_to_world(cell[0], cell[1])
         return float(x), float(y)
 
-    def _search(self, start: Tuple[int, int], goal: Tuple[int, int], cost: Optional[np.ndarray]):
+    def _search(self, start: Tuple[int, int], goal: Tuple[int, int], cost: Optional[np.ndarray],
+                open_: Optional[np.ndarray] = None):
         """AGS on the coarse grid where both ends' blocks allow it, else on the full grid.
+
+        ``open_`` (False: cells the fit checks as closed besides the map) keeps diagonal
+        steps off the corners of those cells (``GridSearch.search``).
 
         Returns the cell paths and, per order, their centres [m].
         """
@@ -389,12 +393,13 @@ class GlobalPlanner:
             cs, cg = (start[0] // k, start[1] // k), (goal[0] // k, goal[1] // k)
             if self.coarse.connected(cs, cg):
                 ccost = None if cost is None else coarsen_cost(cost, k)
+                copen = None if open_ is None else coarsen_min(open_.astype(np.int32), k) > 0
                 paths = augmented_search(self.coarse, cs, cg, self.config.ags,
-                                         self.map.resolution * k, ccost, self.coarse_clearance)
+                                         self.map.resolution * k, ccost, self.coarse_clearance, copen)
                 if paths:
                     centre = (k - 1) / 2.0  # block centre in full-grid cell units
                     return paths, tuple(np.column_stack(self.map.cell_to_world(
                         p[:, 0] * k + centre, p[:, 1] * k + centre)) for p in paths)
         paths = augmented_search(self.grid, start, goal, self.config.ags, self.map.resolution, cost,
-                                 self.clearance)
+                                 self.clearance, open_)
         return paths, tuple(np.column_stack(self.map.cell_to_world(p[:, 0], p[:, 1])) for p in paths)

@@ -8,7 +8,7 @@ import pytest
 from scipy.sparse.csgraph import dijkstra
 
 from ommp_ros1.global_planner.ags import (GridSearch, augmented_search, coarsen_cost, octile_length,
-                                          penalty_mask, turning_points)
+                                          open_sides, penalty_mask, turning_points)
 from ommp_ros1.global_planner.config import AgsConfig
 from ommp_ros1.global_planner.octile_graph import octile_graph
 
@@ -54,6 +54,22 @@ def test_no_corner_cutting_between_two_blocked_cells():
     free[0, 1] = free[1, 0] = False  # (0,0) -> (1,1) would cut between them
     path = GridSearch(free).search((0, 0), (1, 1))
     assert path is None  # (0,0) is walled in: no legal step leaves it
+
+
+def test_no_corner_cutting_past_cells_the_costs_close():
+    # the map is open; the caller closes a disc (a parked robot's) for its fit as well: a path
+    # that hugs it must not step diagonally past a closed cell, or its polyline leaves the open cells
+    free = np.ones((40, 40), bool)
+    rows, cols = np.mgrid[:40, :40]
+    cost = np.where(np.hypot(rows - 20, cols - 20) <= 8.5, 0, 1).astype(np.int32)
+    grid = GridSearch(free)
+    path = grid.search((20, 5), (20, 35), cost, open_=cost > 0)
+    _assert_valid(path, cost > 0, (20, 5), (20, 35))
+    # without the mask, cost-closed cells (AGS's turning-point discs, which no fit checks) may be cut
+    with pytest.raises(AssertionError):
+        _assert_valid(grid.search((20, 5), (20, 35), cost), cost > 0, (20, 5), (20, 35))
+    ok = open_sides({(1, 1): np.ones((3, 3), bool)}, np.array([[1, 1, 1], [0, 1, 1], [1, 1, 1]], bool))
+    assert not ok[1, 1][0, 0] and ok[1, 1][0, 1]  # (0,0) -> (1,1) passes the closed (1,0)
 
 
 def test_unreachable_goal_gives_none_and_connected_is_false():

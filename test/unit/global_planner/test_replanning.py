@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ommp_ros1.errors import FitError, NoPathFound
+from ommp_ros1.errors import NoPathFound
 from ommp_ros1.global_planner import GlobalPlanner, GlobalPlannerConfig, ReplanConfig
 from ommp_ros1.global_planner.replanning import avoid_cost, choose_path, optimised_time
 
@@ -151,15 +151,20 @@ def test_t_opti_is_s_pred_at_the_pace_capped_by_a_stall_and_by_the_limit():
     assert optimised_time(4.5, 0.0, 600.0) == 600.0  # no progress at all
 
 
-@pytest.mark.xfail(strict=True, raises=FitError, reason="known: the fit cannot leave a parked robot's disc beside a block "
-                                       "(README, Fleet safety, tenth session)")
 def test_a_robot_inside_a_parked_robots_disc_beside_a_block_gets_a_path():
     """random-16 seed 5's r6 stood 0.755 m from r8 parked on its way (inside r8's 0.85 m disc), a
-    block's corner 0.4 m to its north; every replan failed in the fit, the search had a path."""
+    block's corner 0.4 m to its north; every replan failed in the fit, the search had a path: it
+    hugged the disc and cut the corners of closed cells (the search's diagonal steps knew only
+    the map), which the fit's check rejects however close its refinement drew the curve."""
     from dataclasses import replace
     from ommp_ros1.scenario import load_named
     scenario = load_named("random", 16)
     planner = GlobalPlanner(scenario.map, replace(GlobalPlannerConfig(), robot_radius_m=scenario.robot_radius))
-    parked = np.array([[4.28, 6.08]])
-    path = planner.replan("r6", (4.71, 6.70), (1.07, 5.28), closed_xy=parked, closed_radius_m=0.85)
+    parked, start, goal = np.array([[4.28, 6.08]]), (4.71, 6.70), (1.07, 5.28)
+    path = planner.replan("r6", start, goal, closed_xy=parked, closed_radius_m=0.85)
     assert np.hypot(*(path.xy - parked[0]).T).min() >= 0.75 - 1e-9
+    assert np.allclose(path.xy[0], start) and np.allclose(path.xy[-1], goal)
+    # the planner's own check, on samples a quarter cell apart
+    s = np.append(np.arange(0.0, path.length_m, 0.25 * planner.map.resolution), path.length_m)
+    dense = np.column_stack([np.interp(s, path.s, path.xy[:, 0]), np.interp(s, path.s, path.xy[:, 1])])
+    assert not planner.checker.hits(dense).any()
