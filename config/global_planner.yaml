@@ -29,3 +29,7 @@ replan:
   pace_window_s: 3.0      # ours: else the pace is the progress over this much state history [s]
   blocked_after_s: 3.0    # ours: STOPPED/FAILED this long -> closed region in the others' replans [s]
   blocker_margin_m: 0.05  # ours: closed disc of a blocked robot = 2 robot radii + this [m]
+one_way:                  # ours, off as in the paper: narrow corridors become one-way streets
+  enabled: false
+  max_width_m: 1.5        # corridors narrower than this (two 0.35 m robots need 1.4 m to pass) [m]
+  min_length_m: 2.0       # only runs at least this long are corridors [m]

@@ -71,6 +71,8 @@ def register(parser: argparse.ArgumentParser) -> None:
                              "0..N-1 with every start moved by up to 5 cm and 0.1 rad, figures over the seeds")
     parser.add_argument("--priorities", nargs="+", choices=("remaining", "id"), default=["remaining", "id"],
                         help="priority rules to run per case (default both, compared in the same run)")
+    parser.add_argument("--one-way", action="store_true",
+                        help="narrow corridors become one-way streets (global_planner/one_way.py)")
     parser.add_argument("--local-config", metavar="YAML", default=None,
                         help="local planner parameters instead of config/local_planner.yaml (to A/B a change)")
 
@@ -91,13 +93,15 @@ def run(args: argparse.Namespace) -> int:
     quiet()
     if args.seeds < 1:
         raise SystemExit("--seeds must be >= 1")
-    from ..sim.run import shipped_configs
+    from ..sim.run import shipped_configs, with_one_way
     planners = shipped_configs()  # once: every case of this run uses the same parameters
+    if args.one_way:
+        planners = (with_one_way(planners[0]), planners[1])
     if args.local_config:
         planners = (planners[0], from_dict(LocalPlannerConfig, load_yaml(args.local_config), args.local_config))
     base = with_config(SimConfig(), max_time_s=args.max_time, workers=args.workers)
     columns = COLUMNS if args.seeds == 1 else SEED_COLUMNS
-    doc: Dict[str, Any] = {"cases": {}}
+    doc: Dict[str, Any] = {"one_way": args.one_way, "cases": {}}
     rows = []
     for case in args.cases:
         scenario = load_case(case, args.movingai)

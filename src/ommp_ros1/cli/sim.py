@@ -24,6 +24,8 @@ def register(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-replan", action="store_true", help="switch the replanning (Algorithm 3) off")
     parser.add_argument("--yielding", action="store_true",
                         help="the yielding rule beyond the paper (sim/yielding.py)")
+    parser.add_argument("--one-way", action="store_true",
+                        help="narrow corridors become one-way (global_planner/one_way.py; beyond the paper)")
     parser.add_argument("--workers", type=int, default=SimConfig.workers,
                         help="processes solving the local planners (0: one per core; same results for any value)")
     parser.add_argument("--out", required=True, help="folder for trajectories.csv, summary.json, plots")
@@ -31,12 +33,14 @@ def register(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Load the scenario, run it with a progress bar on stderr, print the outcome."""
-    from ..sim.run import perturbed, shipped_configs, simulate  # heavy imports after argument errors
+    from ..sim.run import perturbed, shipped_configs, simulate, with_one_way  # heavy imports after argument errors
     config = from_dict(SimConfig, {"max_time_s": args.max_time, "priority": args.priority,
                                    "replan": not args.no_replan, "workers": args.workers,
                                    "yielding": args.yielding}, "sim")
     scenario = perturbed(scenarios.from_args(args), args.seed)
     global_config, local_config = shipped_configs()  # what the nodes run with
+    if args.one_way:
+        global_config = with_one_way(global_config)
     bar, update = _progress(len(scenario.robots), args.max_time)
     try:
         result = simulate(scenario, config, args.out, on_cycle=update, global_config=global_config,

@@ -6,13 +6,13 @@ and (fleet.py, blockers.py) the fleet loop that plans around robots that will no
 from __future__ import annotations
 
 from .blockers import Blocker, BlockerTracker
-from .config import AgsConfig, FitConfig, GlobalPlannerConfig, ReplanConfig
+from .config import AgsConfig, FitConfig, GlobalPlannerConfig, OneWayConfig, ReplanConfig
 from .distance_table import DistanceTable, neighbour_sets, squared_distances
 from .planner import GlobalPath, GlobalPlanner
 from .replanning import TravelTimeChoice, avoid_cost, choose_path, optimised_time
 
 __all__ = [
-    "AgsConfig", "FitConfig", "GlobalPlannerConfig", "ReplanConfig", "DistanceTable",
+    "AgsConfig", "FitConfig", "GlobalPlannerConfig", "OneWayConfig", "ReplanConfig", "DistanceTable",
     "neighbour_sets", "squared_distances", "GlobalPath", "GlobalPlanner", "TravelTimeChoice",
     "avoid_cost", "choose_path", "optimised_time", "Blocker", "BlockerTracker",
 ]

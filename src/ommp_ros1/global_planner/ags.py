@@ -57,9 +57,12 @@ class GridSearch:
     Args:
         free: bool (height, width), True where the robot's centre may be.
         heuristic_weight: A* heuristic inflation (1 = optimal paths).
+        allowed: per step (dr, dc), bool (height, width) where it may start (one-way
+            corridors, ``one_way.OneWay.allowed``); default every step everywhere.
     """
 
-    def __init__(self, free: np.ndarray, heuristic_weight: float = 1.0) -> None:
+    def __init__(self, free: np.ndarray, heuristic_weight: float = 1.0,
+                 allowed: Optional[Conditions] = None) -> None:
         self.free = np.ascontiguousarray(free, dtype=bool)
         self.free.setflags(write=False)
         self.base_cost = self.free.astype(np.int32)
@@ -72,6 +75,8 @@ class GridSearch:
             (dr, dc): np.roll(self.free, -dr, 0) & np.roll(self.free, -dc, 1)
             for dr in (-1, 1) for dc in (-1, 1)
         }
+        if allowed is not None:  # straight steps get conditions only where a rule needs them
+            self._step_ok = {step: self._step_ok.get(step, True) & ok for step, ok in allowed.items()}
         self._lock = threading.Lock()
         self._crops: "OrderedDict[Window, Conditions]" = OrderedDict()
         # No corner cutting makes 8-connected reachability equal 4-connectivity.
@@ -137,7 +142,7 @@ class GridSearch:
                 if dr and dc:
                     graph.add_edge((dr, dc), DIAGONAL, cost=crop, condition=conditions[dr, dc])
                 elif dr or dc:
-                    graph.add_edge((dr, dc), STRAIGHT, cost=crop)
+                    graph.add_edge((dr, dc), STRAIGHT, cost=crop, condition=conditions.get((dr, dc)))
         # An inflated heuristic pays only on unit costs: over raised costs tcod
         # re-opens nodes so often that it is slower than plain A*.
         unit = cost is self.base_cost or int(crop.max(initial=0)) <= 1

@@ -154,6 +154,29 @@ class ReplanConfig:
 
 
 @dataclass(frozen=True)
+class OneWayConfig:
+    """Ours: narrow corridors become one-way streets (``one_way.py``); off as in the paper.
+
+    Attributes:
+        enabled: apply the rule.
+        max_width_m: a corridor narrower than this is one-way [m] (two 0.35 m robots
+            side by side need 1.4 m; 1.5 m leaves them 0.1 m).
+        min_length_m: only runs at least this long are corridors [m] (a doorway is not).
+    """
+
+    enabled: bool = False
+    max_width_m: float = 1.5
+    min_length_m: float = 2.0
+
+    def validate(self) -> None:
+        """Raise ValueError on widths or lengths the rule cannot use."""
+        for name in ("max_width_m", "min_length_m"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be finite and > 0, got {value}")
+
+
+@dataclass(frozen=True)
 class GlobalPlannerConfig:
     """The whole global planner.
 
@@ -185,6 +208,7 @@ class GlobalPlannerConfig:
     ags: AgsConfig = field(default_factory=AgsConfig)
     fit: FitConfig = field(default_factory=FitConfig)
     replan: ReplanConfig = field(default_factory=ReplanConfig)
+    one_way: OneWayConfig = field(default_factory=OneWayConfig)
 
     def validate(self) -> None:
         """Raise ValueError on cross-field nonsense."""
@@ -201,3 +225,4 @@ class GlobalPlannerConfig:
         self.ags.validate()
         self.fit.validate()
         self.replan.validate()
+        self.one_way.validate()

@@ -34,6 +34,7 @@ from ..gridmap import GridMap
 from .ags import GridSearch, augmented_search, coarsen_cost, coarsen_min
 from .config import GlobalPlannerConfig
 from .nurbs import GridChecker, fit_path, key_indices
+from .one_way import one_way_rules
 from .replanning import avoid_cost, closed_discs
 
 PoseLike = Union[Sequence[float], np.ndarray]
@@ -130,9 +131,13 @@ class GlobalPlanner:
         self.inflation_m = self.config.robot_radius_m + self.config.safety_margin_m + res * math.sqrt(0.5)
         self.free = ~grid_map.inflate(self.inflation_m)
         weight = self.config.ags.heuristic_weight
-        self.grid = GridSearch(self.free, weight)
+        self.one_way = one_way_rules(~grid_map.blocked, self.free, res, self.config.one_way) \
+            if self.config.one_way.enabled else None
+        self.grid = GridSearch(self.free, weight, self.one_way.allowed() if self.one_way else None)
         factor = self.config.ags.coarsen
-        self.coarse = GridSearch(coarsen_cost(self.grid.base_cost, factor) > 0, weight) if factor > 1 else None
+        self.coarse = GridSearch(coarsen_cost(self.grid.base_cost, factor) > 0, weight,
+                                 self.one_way.coarsened(factor).allowed() if self.one_way else None) \
+            if factor > 1 else None
         self.clearance = grid_map.clearance
         self.coarse_clearance = coarsen_min(self.clearance, factor) if factor > 1 else None
         self.checker = GridChecker(self.free, grid_map.world_to_cell, res)

@@ -63,6 +63,11 @@ def config_dir() -> Optional[Path]:
     return next((c for c in candidates if (c / "global_planner.yaml").is_file()), None)
 
 
+def with_one_way(config: GlobalPlannerConfig) -> GlobalPlannerConfig:
+    """``config`` with one-way narrow corridors (``global_planner/one_way.py``)."""
+    return replace(config, one_way=replace(config.one_way, enabled=True))
+
+
 def shipped_configs() -> Tuple[GlobalPlannerConfig, LocalPlannerConfig]:
     """The planners' configurations the nodes load (``config/*.yaml``), else the built-in defaults."""
     folder = config_dir()
