@@ -138,6 +138,10 @@ class GlobalPlanner:
         self.coarse = GridSearch(coarsen_cost(self.grid.base_cost, factor) > 0, weight,
                                  self.one_way.coarsened(factor).allowed() if self.one_way else None) \
             if factor > 1 else None
+        # replans with no way under the rules (a robot parked at its goal in a one-way aisle
+        # shuts the robots behind it in) search again without them, so those can back out
+        self._two_way = (GridSearch(self.free, weight), GridSearch(self.coarse.free, weight)
+                         if self.coarse is not None else None) if self.one_way else None
         self.clearance = grid_map.clearance
         self.coarse_clearance = coarsen_min(self.clearance, factor) if factor > 1 else None
         self.checker = GridChecker(self.free, grid_map.world_to_cell, res)
@@ -294,7 +298,7 @@ class GlobalPlanner:
 
         Raises:
             The errors of ``plan``; NoPathFound when closed regions cut the robot off
-            its goal.
+            its goal (with one-way corridors: also when it goes against their directions).
         """
         ends = self.end_cell(robot, "start", position), self.end_cell(robot, "goal", goal)
         start_cell, goal_cell = ends[0][0], ends[1][0]
@@ -313,7 +317,12 @@ class GlobalPlanner:
             mask = closed_discs(self.map, closed_xy, radius, _xy(position), _xy(goal))
             cost[mask] = 0
             checker, open_ = GridChecker(self.free & ~mask, self.map.world_to_cell, self.map.resolution), ~mask
-        return self._plan(robot, position, goal, cost, checker, ends, open_)
+        try:
+            return self._plan(robot, position, goal, cost, checker, ends, open_)
+        except NoPathFound:
+            if self._two_way is None:
+                raise
+            return self._plan(robot, position, goal, cost, checker, ends, open_, self._two_way)
 
     @property
     def blocker_radius_m(self) -> float:
@@ -348,7 +357,8 @@ class GlobalPlanner:
 
     def _plan(self, robot: str, start: PoseLike, goal: PoseLike,
               cost: Optional[np.ndarray], checker: Optional[GridChecker] = None,
-              ends: Optional[Tuple[End, End]] = None, open_: Optional[np.ndarray] = None) -> GlobalPath:
+              ends: Optional[Tuple[End, End]] = None, open_: Optional[np.ndarray] = None,
+              grids: Optional[Tuple[GridSearch, Optional[GridSearch]]] = None) -> GlobalPath:
         t0 = time.perf_counter()
         if ends is None:
             ends = self.end_cell(robot, "start", start), self.end_cell(robot, "goal", goal)
@@ -356,7 +366,7 @@ class GlobalPlanner:
         if not self.grid.connected(start_cell, goal_cell):  # the map alone cuts them apart
             raise NoPathFound(f"robot {robot}: goal cell {goal_cell} cannot be reached from start "
                               f"cell {start_cell}", robot=robot, cell=goal_cell)
-        paths, orders = self._search(start_cell, goal_cell, cost, open_)
+        paths, orders = self._search(start_cell, goal_cell, cost, open_, grids)
         if not paths:
             raise NoPathFound(f"robot {robot}: no path from start cell {start_cell} to goal cell "
                               f"{goal_cell} avoiding the given regions", robot=robot, cell=goal_cell)
@@ -385,26 +395,30 @@ class GlobalPlanner:
         return float(x), float(y)
 
     def _search(self, start: Tuple[int, int], goal: Tuple[int, int], cost: Optional[np.ndarray],
-                open_: Optional[np.ndarray] = None):
+                open_: Optional[np.ndarray] = None,
+                grids: Optional[Tuple[GridSearch, Optional[GridSearch]]] = None):
         """AGS on the coarse grid where both ends' blocks allow it, else on the full grid.
 
         ``open_`` (False: cells the fit checks as closed besides the map) keeps diagonal
         steps off the corners of those cells (``GridSearch.search``).
 
+        ``grids`` (full, coarse) replaces the planner's own (the two-way ones).
+
         Returns the cell paths and, per order, their centres [m].
         """
         k = self.config.ags.coarsen
-        if self.coarse is not None:
+        grid, coarse = grids or (self.grid, self.coarse)
+        if coarse is not None:
             cs, cg = (start[0] // k, start[1] // k), (goal[0] // k, goal[1] // k)
-            if self.coarse.connected(cs, cg):
+            if coarse.connected(cs, cg):
                 ccost = None if cost is None else coarsen_cost(cost, k)
                 copen = None if open_ is None else coarsen_min(open_.astype(np.int32), k) > 0
-                paths = augmented_search(self.coarse, cs, cg, self.config.ags,
+                paths = augmented_search(coarse, cs, cg, self.config.ags,
                                          self.map.resolution * k, ccost, self.coarse_clearance, copen)
                 if paths:
                     centre = (k - 1) / 2.0  # block centre in full-grid cell units
                     return paths, tuple(np.column_stack(self.map.cell_to_world(
                         p[:, 0] * k + centre, p[:, 1] * k + centre)) for p in paths)
-        paths = augmented_search(self.grid, start, goal, self.config.ags, self.map.resolution, cost,
+        paths = augmented_search(grid, start, goal, self.config.ags, self.map.resolution, cost,
                                  self.clearance, open_)
         return paths, tuple(np.column_stack(self.map.cell_to_world(p[:, 0], p[:, 1])) for p in paths)

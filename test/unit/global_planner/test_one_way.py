@@ -91,3 +91,13 @@ def test_the_rule_is_off_by_default_and_validated():
     assert planner(lattice_map(), enabled=False).one_way is None
     with pytest.raises(ValueError, match="max_width_m"):
         OneWayConfig(max_width_m=0.0).validate()
+
+
+def test_a_robot_shut_in_by_a_parked_robot_backs_out_against_the_rule():
+    # the middle aisle runs -x; a robot parked in it shuts in the robot behind (east of) it
+    p = planner(lattice_map())
+    here, parked, goal = (6.5, 3.55), np.array([[5.7, 3.55]]), (1.0, 3.55)
+    out = p.replan("r", here, goal, closed_xy=parked, closed_radius_m=0.85)
+    assert np.allclose(out.xy[0], here) and np.allclose(out.xy[-1], goal)
+    assert out.xy[1:40, 0].max() > here[0] + 0.3  # backs out east, against the aisle
+    assert np.hypot(*(out.xy - parked[0]).T).min() >= 0.75
