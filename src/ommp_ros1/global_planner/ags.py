@@ -25,6 +25,7 @@ Cells are ``(row, col)`` pairs of the grid (row 0 = lowest y).
 """
 from __future__ import annotations
 
+import copy
 import math
 import threading
 from collections import OrderedDict
@@ -71,18 +72,26 @@ class GridSearch:
         # A diagonal step from (r, c) to (r+dr, c+dc) passes between (r+dr, c) and
         # (r, c+dc); both must be free (np.roll wraps, but the wrapped edges lead
         # off the grid and tcod skips them).
-        self._step_ok = {
+        self._map_ok = {
             (dr, dc): np.roll(self.free, -dr, 0) & np.roll(self.free, -dc, 1)
             for dr in (-1, 1) for dc in (-1, 1)
         }
+        self._step_ok = self._map_ok
         if allowed is not None:  # straight steps get conditions only where a rule needs them
-            self._step_ok = {step: self._step_ok.get(step, True) & ok for step, ok in allowed.items()}
+            self._step_ok = {step: self._map_ok.get(step, True) & ok for step, ok in allowed.items()}
         self._lock = threading.Lock()
         self._crops: "OrderedDict[Window, Conditions]" = OrderedDict()
         # No corner cutting makes 8-connected reachability equal 4-connectivity.
         _, labels = cv2.connectedComponents(self.free.astype(np.uint8), connectivity=4)
         self.labels = labels
         self.labels.setflags(write=False)
+
+    def without_rules(self) -> "GridSearch":
+        """This grid without its step rules: shares the masks, costs and labels (no start-up
+        work again), with a crop cache and lock of its own."""
+        other = copy.copy(self)
+        other._step_ok, other._crops, other._lock = self._map_ok, OrderedDict(), threading.Lock()
+        return other
 
     @property
     def shape(self) -> Tuple[int, int]:

@@ -30,6 +30,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
+from .ags import coarsen_min
 from .config import OneWayConfig
 
 Step = Tuple[int, int]
@@ -166,8 +167,7 @@ def _keep_reachable(free: np.ndarray, lines, rows: np.ndarray, cols: np.ndarray)
 
 
 def _coarsen_sign(values: np.ndarray, factor: int) -> np.ndarray:
-    h, w = values.shape
-    padded = np.pad(values, ((0, -h % factor), (0, -w % factor)))
-    blocks = padded.reshape(padded.shape[0] // factor, factor, padded.shape[1] // factor, factor)
-    plus, minus = (blocks > 0).any(axis=(1, 3)), (blocks < 0).any(axis=(1, 3))
+    # a block holds a sign if its smallest negated indicator is -1 (coarsen_min's padding is 0)
+    plus = coarsen_min(-(values > 0).astype(np.int8), factor) < 0
+    minus = coarsen_min(-(values < 0).astype(np.int8), factor) < 0
     return (plus & ~minus).astype(np.int8) - (minus & ~plus).astype(np.int8)

@@ -140,8 +140,8 @@ class GlobalPlanner:
             if factor > 1 else None
         # replans with no way under the rules (a robot parked at its goal in a one-way aisle
         # shuts the robots behind it in) search again without them, so those can back out
-        self._two_way = (GridSearch(self.free, weight), GridSearch(self.coarse.free, weight)
-                         if self.coarse is not None else None) if self.one_way else None
+        self._two_way = (self.grid.without_rules(), self.coarse.without_rules() if self.coarse is not None
+                         else None) if self.one_way else None
         self.clearance = grid_map.clearance
         self.coarse_clearance = coarsen_min(self.clearance, factor) if factor > 1 else None
         self.checker = GridChecker(self.free, grid_map.world_to_cell, res)
