@@ -11,7 +11,7 @@ command_rate_hz: 200.0       # 0x111 stream (the paper's control frequency f_con
 phase_lock: true             # align the 200 Hz grid just after command arrivals
 phase_lag_s: 0.0005
 phase_step_s: 0.00005        # at most 1 % of a period per period
-tx_realtime_priority: 0      # SCHED_FIFO 1-99 for the 0x111 thread (needs CAP_SYS_NICE); 0 = off
+tx_realtime_priority: 10     # SCHED_FIFO 1-99 for the 0x111 thread (needs CAP_SYS_NICE, else a warning); 0 = off
 cmd_timeout_s: 0.1           # no wheel command -> zero-speed frames
 feedback_timeout_s: 0.2      # no 0x221 -> fault
 enable_period_s: 0.1         # 0x421 re-send while the base is not in CAN mode

@@ -127,7 +127,9 @@ class DriverConfig:
         tx_realtime_priority: SCHED_FIFO priority (1-99) of the 0x111 thread (the rx
             thread gets one less, so that it never holds the GIL preempted); 0 keeps
             the normal scheduler. Needs CAP_SYS_NICE (or an rtprio limit); without it
-            the driver warns and runs normally.
+            the driver warns and runs normally. On by default: in an 8-robot ROS fleet
+            on 2 cores the rospy node's other threads starved the normal-priority tick
+            (bus means 194-196 Hz, 1-s windows down to 157 Hz; with 10: 199-200 Hz).
         cmd_timeout_s: no wheel command for this long -> zero-speed frames [s].
         feedback_timeout_s: no 0x221 for this long -> fault, zero speed [s].
         enable_period_s: 0x421 re-send period while the base is not in CAN mode [s].
@@ -151,7 +153,7 @@ class DriverConfig:
     phase_lock: bool = True
     phase_lag_s: float = 0.0005
     phase_step_s: float = 0.00005
-    tx_realtime_priority: int = 0
+    tx_realtime_priority: int = 10
     cmd_timeout_s: float = 0.1
     feedback_timeout_s: float = 0.2
     enable_period_s: float = 0.1
