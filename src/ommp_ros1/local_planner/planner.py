@@ -36,7 +36,7 @@ from .model import NX, discrete_dynamics
 from .nlp import LocalNlp, NlpInput, NlpResult, empty_input
 from .overload import SolveTiming
 from .plan import AT_REST_MPS, BRAKING, EVADING, FALLBACK, SOLVED, LocalPlan
-from .priority import PriorityMemory, TrajectoryObstacle
+from .priority import PriorityMemory, TrajectoryObstacle, guard_reach, state_on_plan
 from .reference import ReferencePath
 from .standstill import gets_on, path_warm, standing, waits_for
 from .static import StaticObstacles
@@ -192,8 +192,8 @@ class LocalPlanner:
         # and, opt-in, of where a robot it follows that outranks it (by weight or being off
         # its plan) would stop: room to brake behind it
         followed = [o for o in keep if bar.guard_higher and o.state0 is not None and self._follows(state, o.state0)]
-        keep += [self._stopping(o) for o in lower + followed if o.state0 is not None
-                 and self._distance(o, now, state) <= bar.guard_radius_m]
+        keep += [self._stopping(o, now) for o in lower + followed if o.state0 is not None
+                 and self._distance(o, now, state) <= self._guard_radius(o, now, state)]
         now_dist = [self._distance(o, now, state) for o in keep]
         ranked = sorted((d, i) for i, d in enumerate(now_dist) if d <= bar.radius_m + 1e-9)
         return [keep[i] for _, i in ranked[: bar.max_obstacles]]
@@ -214,9 +214,24 @@ class LocalPlanner:
         here = resample(o.times, o.xy, np.array([now]), f"obstacle {o.id}")[0]
         return float(np.hypot(*(here - state[:2])))
 
-    def _stopping(self, o: TrajectoryObstacle) -> TrajectoryObstacle:
-        """A lower neighbour as the guard sees it: braking from its state at ``times[0]``."""
-        stop = braking_plan(float(o.times[0]), o.state0, self.config)
+    def _guard_radius(self, o: TrajectoryObstacle, now: float, state: np.ndarray) -> float:
+        """The guard's radius for ``o``: ``guard_radius_m``, or more where both are fast and its plan old."""
+        bar, cfg = self.config.barrier, self.config
+        if bar.guard_radius_m <= 0.0:
+            return 0.0  # the paper's rule
+        age = now - float(o.times[0]) + 1.0 / cfg.horizon.solve_hz  # it reacts at its next solve
+        other = state_on_plan(o, now)
+        reach = guard_reach(cfg.model.robot_radius_m + o.radius_m + bar.margin_m, 0.5 * (state[2] + state[3]),
+                            0.5 * (other[2] + other[3]), age, cfg.limits.wheel_accel_mps2)
+        return max(bar.guard_radius_m, reach)
+
+    def _stopping(self, o: TrajectoryObstacle, now: float) -> TrajectoryObstacle:
+        """A lower neighbour as the guard sees it: on its plan until ``now``, then braking.
+
+        Braking from its plan's start instead assumed it had braked since: over ROS, with
+        plans 0.1-0.25 s old, that put it 0.2-0.5 m short of where it was."""
+        start = max(now, float(o.times[0]))
+        stop = braking_plan(start, state_on_plan(o, start), self.config)
         return TrajectoryObstacle(o.id, stop.times, stop.states[:, :2], o.radius_m, None, None)
 
     def _input(self, now, state, reference, chosen, s_now, warm=None):
