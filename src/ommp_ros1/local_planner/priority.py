@@ -59,7 +59,8 @@ class TrajectoryObstacle:
             outranks everyone (``LocalPlanner`` keeps it whatever its weight).
         state0: (5,) its state [x, y, v_r, v_l, theta] at ``times[0]`` if it is a
             fleet robot; a higher-priority robot keeps clear of where it would
-            stop if it braked from there (``barrier.guard_radius_m``).
+            stop if it braked now, from where its plan has it (:func:`state_on_plan`,
+            ``barrier.guard_radius_m``, :func:`guard_reach`).
     """
 
     id: str
