@@ -116,8 +116,10 @@ class FleetTest(unittest.TestCase):
         check(drift < 0.01, f"{victim} stopped: moved {drift:.4f} m in 2 s")
 
         arrive_by = time.monotonic() + bound
-        while time.monotonic() < arrive_by and not all(
-                fleet.status(r) == RobotState.ARRIVED for r in others):
+        while True:  # one snapshot: a robot at its goal may report STOPPED a moment later (stale odometry)
+            status = {r: fleet.status(r) for r in others}
+            if time.monotonic() >= arrive_by or all(s == RobotState.ARRIVED for s in status.values()):
+                break
             time.sleep(0.5)
         # The dead robot may stand where another's goal is: arriving there would be a collision,
         # so that robot must stop as near its goal as the planners' safety distance d0 allows.
@@ -129,8 +131,8 @@ class FleetTest(unittest.TestCase):
                 off = math.dist(fleet.pose[rid], spec.goal[:2])
             blocked = d0 - math.dist(spec.goal[:2], parked)
             if blocked <= 0.0:
-                check(fleet.status(rid) == RobotState.ARRIVED and off < GOAL_TOLERANCE_M,
-                      f"{rid} arrived within {bound:.0f} s of the kill (status {fleet.status(rid)}, "
+                check(status[rid] == RobotState.ARRIVED and off < GOAL_TOLERANCE_M,
+                      f"{rid} arrived within {bound:.0f} s of the kill (status {status[rid]}, "
                       f"true pose {off:.3f} m from its goal)")
             else:
                 check(off < blocked + GOAL_TOLERANCE_M,
