@@ -130,6 +130,7 @@ class DriverConfig:
             the driver warns and runs normally. On by default: in an 8-robot ROS fleet
             on 2 cores the rospy node's other threads starved the normal-priority tick
             (bus means 194-196 Hz, 1-s windows down to 157 Hz; with 10: 199-200 Hz).
+            The ``base_driver`` node also gives its rospy threads SCHED_RR N - 2.
         cmd_timeout_s: no wheel command for this long -> zero-speed frames [s].
         feedback_timeout_s: no 0x221 for this long -> fault, zero speed [s].
         enable_period_s: 0x421 re-send period while the base is not in CAN mode [s].
