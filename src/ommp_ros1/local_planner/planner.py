@@ -36,7 +36,8 @@ from .model import NX, discrete_dynamics
 from .nlp import LocalNlp, NlpInput, NlpResult, empty_input
 from .overload import SolveTiming
 from .plan import AT_REST_MPS, BRAKING, EVADING, FALLBACK, SOLVED, LocalPlan
-from .priority import PriorityMemory, TrajectoryObstacle, guard_reach, state_on_plan
+from .guard import d0, distance_now, follows, guard_radius, stopping
+from .priority import PriorityMemory, TrajectoryObstacle
 from .reference import ReferencePath
 from .standstill import gets_on, path_warm, standing, waits_for
 from .static import StaticObstacles
@@ -117,8 +118,8 @@ class LocalPlanner:
                                                                  f"is back on a plan"),
                            solve_time_s=plan.solve_time_s, solver=plan.solver, weight=weight, extra=plan.extra)
         higher = [o.path_xy for o in chosen if o.path_xy is not None]
-        d0 = 2 * self.config.model.robot_radius_m + self.config.barrier.margin_m
-        replan = self.trigger.update(now, weight, plan.states[:, :2], higher, d0)
+        replan = self.trigger.update(now, weight, plan.states[:, :2], higher,
+                                     d0(self.config, self.config.model.robot_radius_m))
         plan = LocalPlan(plan.times, plan.states, plan.controls, plan.status, plan.solve_time_s,
                          plan.solver, plan.reason, replan, weight, plan.extra)
         self.previous = plan
@@ -163,7 +164,7 @@ class LocalPlanner:
         for o in neighbours:
             if o.committed or o.state0 is None or abs(0.5 * (o.state0[2] + o.state0[3])) <= AT_REST_MPS:
                 continue
-            if self.priority.outranks(o.id, o.weight, weight) and self._distance(o, now, state) <= bar.guard_radius_m:
+            if self.priority.outranks(o.id, o.weight, weight) and distance_now(o, now, state) <= bar.guard_radius_m:
                 return o.id
         return None
 
@@ -191,48 +192,12 @@ class LocalPlanner:
         keep += list(obstacles)
         # and, opt-in, of where a robot it follows that outranks it (by weight or being off
         # its plan) would stop: room to brake behind it
-        followed = [o for o in keep if bar.guard_higher and o.state0 is not None and self._follows(state, o.state0)]
-        keep += [self._stopping(o, now) for o in lower + followed if o.state0 is not None
-                 and self._distance(o, now, state) <= self._guard_radius(o, now, state)]
-        now_dist = [self._distance(o, now, state) for o in keep]
+        followed = [o for o in keep if bar.guard_higher and o.state0 is not None and follows(state, o.state0)]
+        keep += [stopping(self.config, o, now) for o in lower + followed if o.state0 is not None
+                 and distance_now(o, now, state) <= guard_radius(self.config, o, now, state)]
+        now_dist = [distance_now(o, now, state) for o in keep]
         ranked = sorted((d, i) for i, d in enumerate(now_dist) if d <= bar.radius_m + 1e-9)
         return [keep[i] for _, i in ranked[: bar.max_obstacles]]
-
-    @staticmethod
-    def _follows(state: np.ndarray, other: np.ndarray) -> bool:
-        """True if ``other`` (a state) lies ahead of ``state`` (within 45 degrees) and drives the same way."""
-        rel = other[:2] - state[:2]
-        d = float(np.hypot(*rel))
-        if d < 1e-9 or 0.5 * (other[2] + other[3]) <= 0.0:
-            return False
-        mine = np.array([np.cos(state[4]), np.sin(state[4])])
-        theirs = np.array([np.cos(other[4]), np.sin(other[4])])
-        return float(mine @ rel) / d > np.cos(np.pi / 4) and float(mine @ theirs) > np.cos(np.pi / 4)
-
-    @staticmethod
-    def _distance(o: TrajectoryObstacle, now: float, state: np.ndarray) -> float:
-        here = resample(o.times, o.xy, np.array([now]), f"obstacle {o.id}")[0]
-        return float(np.hypot(*(here - state[:2])))
-
-    def _guard_radius(self, o: TrajectoryObstacle, now: float, state: np.ndarray) -> float:
-        """The guard's radius for ``o``: ``guard_radius_m``, or more where both are fast and its plan old."""
-        bar, cfg = self.config.barrier, self.config
-        if bar.guard_radius_m <= 0.0:
-            return 0.0  # the paper's rule
-        age = now - float(o.times[0]) + 1.0 / cfg.horizon.solve_hz  # it reacts at its next solve
-        other = state_on_plan(o, now)
-        reach = guard_reach(cfg.model.robot_radius_m + o.radius_m + bar.margin_m, 0.5 * (state[2] + state[3]),
-                            0.5 * (other[2] + other[3]), age, cfg.limits.wheel_accel_mps2)
-        return max(bar.guard_radius_m, reach)
-
-    def _stopping(self, o: TrajectoryObstacle, now: float) -> TrajectoryObstacle:
-        """A lower neighbour as the guard sees it: on its plan until ``now``, then braking.
-
-        Braking from its plan's start instead assumed it had braked since: over ROS, with
-        plans 0.1-0.25 s old, that put it 0.2-0.5 m short of where it was."""
-        start = max(now, float(o.times[0]))
-        stop = braking_plan(start, state_on_plan(o, start), self.config)
-        return TrajectoryObstacle(o.id, stop.times, stop.states[:, :2], o.radius_m, None, None)
 
     def _input(self, now, state, reference, chosen, s_now, warm=None):
         cfg, n = self.config, self.config.horizon.matching_points
@@ -330,7 +295,7 @@ class LocalPlanner:
     def _fill_slot(self, data: NlpInput, j: int, o: TrajectoryObstacle, times, state) -> None:
         bar = self.config.barrier
         data.obs[j] = resample(o.times, o.xy, times, f"obstacle {o.id}")
-        data.d0[j] = self.config.model.robot_radius_m + o.radius_m + bar.margin_m
+        data.d0[j] = d0(self.config, o.radius_m)
         r = float(np.hypot(*(data.obs[j, 0] - state[:2])))
         data.b_prev[j] = r - data.d0[j]
         data.decay[j] = 1.0 if r < data.d0[j] else 1.0 - bar.gamma

@@ -14,12 +14,8 @@ for a pair treats weights within the hysteresis as a tie, broken by id, so
 two robots that see each other's weights a period apart still agree. People, forklifts and other robots outside the fleet are always of
 higher priority.
 
-Beyond the paper (the guard): a robot also keeps clear of where a
-lower-priority neighbour closer than ``guard_radius_m`` would stop if it braked
-now. The paper's rule lets a higher robot drive at a lower one faster than the
-lower can escape (two robots at 2 m/s need 2.7 m to stop); braking is always
-open to the lower robot, so with the guard its failed solve is never a
-collision.
+Beyond the paper (the guard, ``guard.py``): a robot also keeps clear of where
+a near lower-priority neighbour would stop if it braked now.
 
 Beyond the paper: a fleet robot that is not on a solved plan (its solve failed
 and it drives the fallback or brakes, it stopped, its planner died) outranks
@@ -59,8 +55,7 @@ class TrajectoryObstacle:
             outranks everyone (``LocalPlanner`` keeps it whatever its weight).
         state0: (5,) its state [x, y, v_r, v_l, theta] at ``times[0]`` if it is a
             fleet robot; a higher-priority robot keeps clear of where it would
-            stop if it braked now, from where its plan has it (:func:`state_on_plan`,
-            ``barrier.guard_radius_m``, :func:`guard_reach`).
+            stop if it braked now, from where its plan has it (``guard.py``).
     """
 
     id: str
@@ -79,37 +74,6 @@ class TrajectoryObstacle:
             raise InvalidState(f"obstacle {self.id}: non-finite weight {self.weight}")
         if self.state0 is not None and (np.shape(self.state0) != (5,) or not np.all(np.isfinite(self.state0))):
             raise InvalidState(f"obstacle {self.id}: state0 must be 5 finite numbers, got {self.state0!r}")
-
-
-def state_on_plan(o: TrajectoryObstacle, t: float) -> np.ndarray:
-    """``o``'s state [x, y, v, v, heading] at ``t`` [s] if it keeps to its published plan.
-
-    ``state0`` at or before the plan's start; later, the position on the plan and
-    the speed and heading of the plan's segment there (straight, so that braking
-    from it stays on the line it drove); past the plan's end, at rest there.
-    """
-    start, end = float(o.times[0]), float(o.times[-1])
-    if t <= start or len(o.times) < 2:
-        return np.asarray(o.state0, dtype=float)
-    t = min(t, end)
-    k = int(np.clip(np.searchsorted(o.times, t, side="right") - 1, 0, len(o.times) - 2))
-    seg = o.xy[k + 1] - o.xy[k]
-    speed = 0.0 if t >= end else float(np.hypot(*seg)) / float(o.times[k + 1] - o.times[k])
-    heading = float(np.arctan2(seg[1], seg[0])) if speed > 0.0 else float(o.state0[4])
-    here = o.xy[k] + (t - float(o.times[k])) / float(o.times[k + 1] - o.times[k]) * seg
-    return np.array([here[0], here[1], speed, speed, heading])
-
-
-def guard_reach(d0_m: float, my_speed: float, other_speed: float, age_s: float, accel_mps2: float) -> float:
-    """How near [m] a lower neighbour's braking can matter: both braking distances, d0, and
-    the ground both cover while its plan is ``age_s`` old and until it can react.
-
-    At the paper's speeds (2 m/s each, 1.5 m/s^2) and a plan one 50 ms period old,
-    d0 0.75 m + 2 x 1.33 m + 4 m/s x 0.1 s = 3.8 m; over ROS plans arrive up to
-    0.25 s old, and a fixed 3.5 m let a head-on pair brake into each other.
-    """
-    braking = (my_speed ** 2 + other_speed ** 2) / (2.0 * accel_mps2)
-    return d0_m + braking + (abs(my_speed) + abs(other_speed)) * max(age_s, 0.0)
 
 
 def outranks(other_id: str, other_weight: Optional[float], my_id: str, my_weight: float,

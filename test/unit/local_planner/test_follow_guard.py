@@ -8,6 +8,7 @@ import numpy as np
 
 from ommp_ros1.local_planner.controller import braking_plan
 from ommp_ros1.local_planner.cylinders import segment_distance
+from ommp_ros1.local_planner.guard import follows
 from ommp_ros1.local_planner.planner import LocalPlanner
 from ommp_ros1.local_planner.priority import TrajectoryObstacle
 from ommp_ros1.local_planner.reference import ReferencePath
@@ -49,6 +50,6 @@ def test_on_the_follower_keeps_clear_of_where_the_leader_would_stop(config):
 
 
 def test_a_higher_robot_coming_the_other_way_is_not_followed(config):
-    assert not LocalPlanner._follows(ME, np.array([1.3, 0.0, 1.8, 1.8, np.pi]))
-    assert not LocalPlanner._follows(ME, np.array([-1.3, 0.0, 1.8, 1.8, 0.0]))  # behind
-    assert LocalPlanner._follows(ME, np.array([1.3, 0.2, 1.8, 1.8, 0.1]))
+    assert not follows(ME, np.array([1.3, 0.0, 1.8, 1.8, np.pi]))
+    assert not follows(ME, np.array([-1.3, 0.0, 1.8, 1.8, 0.0]))  # behind
+    assert follows(ME, np.array([1.3, 0.2, 1.8, 1.8, 0.1]))

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from ommp_ros1.local_planner.planner import LocalPlanner
-from ommp_ros1.local_planner.priority import TrajectoryObstacle, guard_reach, state_on_plan
+from ommp_ros1.local_planner.guard import guard_reach, state_on_plan, stopping
+from ommp_ros1.local_planner.priority import TrajectoryObstacle
 
 
 def westbound(t0, x0, speed=2.0):
@@ -32,8 +33,7 @@ def test_the_guard_reach_at_the_papers_speeds():
 
 def test_a_stale_lower_plan_is_braked_from_where_it_has_the_robot_now(config):
     """Its plan is 0.2 s old: it is 0.4 m on and stops 1.33 m further, not 1.33 m from its plan's start."""
-    planner = LocalPlanner(config, robot_id="high")
-    stop = planner._stopping(westbound(0.0, 5.0), 0.2)
+    stop = stopping(config, westbound(0.0, 5.0), 0.2)
     assert stop.times[0] == pytest.approx(0.2)
     assert stop.xy[0] == pytest.approx([4.6, 0.0])
     assert stop.xy[-1] == pytest.approx([4.6 - 4.0 / 3.0, 0.0], abs=0.01)
