@@ -40,6 +40,7 @@ barrier:
   guard_higher: false  # beyond the paper, opt-in: also of where a higher robot this one follows would stop
   relaxed_d0_factors: [0.5, 0.0]  # beyond the paper: a failed solve is retried with d0 scaled by these ([] = off)
   hold_braking: true  # beyond the paper: a braking robot waits for braking higher neighbours to leave braking first
+  followers_brake: true  # beyond the paper: a robot whose solve failed brakes even if a robot following it must brake too
   off_plan_hold_s: 1.5  # beyond the paper: a neighbour seen off a solved plan outranks everyone this long [s]
   max_obstacles: 10
   slot_buckets:

@@ -112,6 +112,10 @@ class BarrierConfig:
     # Beyond the paper: a robot that braked goes on braking while a higher neighbour within
     # guard_radius_m brakes and moves (LocalPlanner._release_held); False = off.
     hold_braking: bool = True
+    # Beyond the paper: when the NLP fails, braking is chosen over the tail or the evasive plan
+    # without counting the robots behind that drive this robot's way (they must keep their
+    # distance and brake too; LocalPlanner._followers); False = charge braking with them.
+    followers_brake: bool = True
     # Beyond the paper, opt-in: a neighbour farther than hard_radius_m is hard too if its
     # predicted positions come within this robot's full-speed reach (plus d0) inside the
     # horizon (a head-on pair at 2 m/s: from 6.75 m). Fewer collisions at 16 robots, slower

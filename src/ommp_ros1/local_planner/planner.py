@@ -36,7 +36,7 @@ from .model import NX, discrete_dynamics
 from .nlp import LocalNlp, NlpInput, NlpResult, empty_input
 from .overload import SolveTiming
 from .plan import AT_REST_MPS, BRAKING, EVADING, FALLBACK, SOLVED, LocalPlan
-from .guard import d0, distance_now, follows, guard_radius, stopping
+from .guard import d0, distance_now, follows, guard_radius, state_on_plan, stopping
 from .priority import PriorityMemory, TrajectoryObstacle
 from .reference import ReferencePath
 from .standstill import gets_on, path_warm, standing, waits_for
@@ -407,7 +407,7 @@ class LocalPlanner:
             worst = max(worst, float(data.goal_line[:2] @ p[k] - data.goal_line[2]))
         return worst
 
-    def _intrusion(self, plan: LocalPlan, data: NlpInput, count: int) -> tuple:
+    def _intrusion(self, plan: LocalPlan, data: NlpInput, count: int, skip=()) -> tuple:
         """(depth [cm], -first interval) of ``plan``'s worst intrusion into a chosen obstacle's d0
         or into the map's obstacles.
 
@@ -416,10 +416,13 @@ class LocalPlanner:
         that keeps clear. As a sort key, smaller is better: shallower, then later
         (the other robot has longer to react). Without the map's share a robot
         braking straight on while evading a robot met head-on ran into a shelf.
+        Slots in ``skip`` are not counted.
         """
         p, depth, first = plan.states[:, :2], 0.0, len(plan.times)
         gaps = []
         for j in range(count):
+            if j in skip:
+                continue
             rel = p - data.obs[j]
             gaps.append(min(data.d0[j], float(np.hypot(*rel[0]))) - segment_distance(rel[:-1], rel[1:]))
         if self.static is not None:
@@ -429,6 +432,19 @@ class LocalPlanner:
             if np.max(gap) > 1e-6:
                 depth, first = max(depth, float(np.max(gap))), min(first, int(np.argmax(gap > 1e-6)))
         return (round(depth * 100.0), -first) if depth > 0 else (0, 0)
+
+    def _followers(self, now, state, chosen) -> tuple:
+        """Slots of the fleet robots behind this one that drive its way (``barrier.followers_brake``).
+
+        Whatever their priority, such a robot can only keep its distance, and it
+        sees this robot's braking a period later and brakes too. Charging braking
+        with them made a robot squeezed in a convoy (the robot ahead braking, a
+        higher one behind at d0) drive its tail into the one ahead (warehouse-32).
+        """
+        if not self.config.barrier.followers_brake:
+            return ()
+        return tuple(j for j, o in enumerate(chosen)
+                     if o.state0 is not None and follows(state_on_plan(o, now), state))
 
     def _accept(self, now, state, data, chosen, result, name, weight, relaxed=False) -> LocalPlan:
         cfg = self.config
@@ -441,19 +457,20 @@ class LocalPlanner:
         why = f"solve late ({result.solve_time_s * 1e3:.0f} ms)" if late else \
             "hard barriers infeasible, evading" if relaxed else f"solve failed ({name}: {result.status})"
         LOG.warning("%s: %s", self.robot_id, why)
-        plan = self._least_intrusive(now, state, data, len(chosen), result if relaxed and not late else None,
+        plan = self._least_intrusive(now, state, data, chosen, result if relaxed and not late else None,
                                      times, why)
         return LocalPlan(plan.times, plan.states, plan.controls, plan.status, result.solve_time_s,
                          name, plan.reason, weight=weight, extra=extra)
 
-    def _least_intrusive(self, now, state, data, count, evasive, times, why) -> LocalPlan:
+    def _least_intrusive(self, now, state, data, chosen, evasive, times, why) -> LocalPlan:
         """Of the previous plan's tail, the relaxed solution and braking, the one that intrudes least.
 
         The stale tail was solved against where the obstacles were then, and they
         have moved since (a higher robot met head-on), so driving it on blindly is
         what collides; ties keep the tail (what the neighbours were told), then
         the evasive plan. With ``off_plan_outranks`` off, the paper's Algorithm 1
-        is kept: the tail whenever there is one, else braking.
+        is kept: the tail whenever there is one, else braking. Braking is not
+        charged with robots that follow this one (``_followers``).
         """
         candidates = []
         if self.last_solved is not None:
@@ -463,7 +480,9 @@ class LocalPlanner:
         if evasive is not None:
             candidates.append(LocalPlan(times, evasive.states, evasive.controls, EVADING, reason=why))
         candidates.append(braking_plan(now, state, self.config, why))
-        scores = [self._intrusion(c, data, count) for c in candidates]
+        count, followers = len(chosen), self._followers(now, state, chosen)
+        scores = [self._intrusion(c, data, count, followers if c.status == BRAKING else ())
+                  for c in candidates]
         best = min(range(len(candidates)), key=lambda i: scores[i])  # ties go to the earlier candidate
         if best and candidates[0].status == FALLBACK:
             why += f"; the tail would intrude {scores[0][0]} cm, {candidates[best].status} instead"

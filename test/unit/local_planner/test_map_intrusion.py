@@ -40,7 +40,7 @@ def test_a_tail_that_drives_into_a_wall_loses_to_braking_short_of_it(config, wal
     times = 0.1 * np.arange(config.horizon.matching_points + 1)
     speeds = np.full((len(times), 2), previous_speed)  # the stale plan went on at this speed
     planner.last_solved = plan_from_speeds(times, state, speeds, config, SOLVED)
-    plan = planner._least_intrusive(0.0, state, None, 0, None, times, "solve late")
+    plan = planner._least_intrusive(0.0, state, None, [], None, times, "solve late")
     assert plan.status == chosen
     if chosen == BRAKING:
         assert "the tail would intrude" in plan.reason
