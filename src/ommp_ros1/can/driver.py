@@ -40,7 +40,6 @@ import collections
 import enum
 import logging
 import math
-import os
 import threading
 import time
 from dataclasses import dataclass
@@ -53,6 +52,7 @@ from . import frames as fr
 from .config import DriverConfig
 from ..geometry import Pose2D
 from .odometry import Odometry
+from .realtime import make_realtime
 from .status import DriverStatus, RateMeter
 
 _LOG = logging.getLogger(__name__)
@@ -66,15 +66,6 @@ class DriverState(enum.Enum):
     RUNNING = "running"
     FAULT = "fault"
     STOPPED = "stopped"
-
-
-def _make_realtime(priority: int) -> None:
-    """Give the calling thread SCHED_FIFO ``priority`` (Linux); warn and go on where not permitted."""
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))  # 0 = this thread on Linux
-    except (AttributeError, OSError) as err:
-        _LOG.warning("cannot give the %s thread real-time priority %d (%s); running without",
-                     threading.current_thread().name, priority, err)
 
 
 def wheel_to_twist(v_right: float, v_left: float, track_m: float) -> Tuple[float, float]:
@@ -264,7 +255,7 @@ class BaseDriver:
     # --- tx thread -------------------------------------------------------------
     def _tx_loop(self) -> None:
         if self._cfg.tx_realtime_priority > 0:
-            _make_realtime(self._cfg.tx_realtime_priority)
+            make_realtime(self._cfg.tx_realtime_priority)
         next_tick = time.perf_counter()
         while True:
             delay = next_tick - time.perf_counter()
@@ -368,7 +359,7 @@ class BaseDriver:
         if self._cfg.tx_realtime_priority > 1:
             # a normal-priority rx thread preempted while holding the GIL would stall the
             # real-time tx thread (GIL priority inversion): run it just below tx
-            _make_realtime(self._cfg.tx_realtime_priority - 1)
+            make_realtime(self._cfg.tx_realtime_priority - 1)
         while self._state is not DriverState.STOPPED:
             try:
                 message = self._bus.recv(_RECV_TIMEOUT_S)

@@ -21,7 +21,6 @@ status 1. On shutdown the driver sends zero speed, then standby.
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 
 import rospy
@@ -35,6 +34,7 @@ from ..can import codec
 from ..can.bus import describe, open_bus
 from ..can.config import DriverConfig
 from ..can.driver import BaseDriver, DriverStatus
+from ..can.realtime import realtime_other_threads
 from ..config import from_dict
 from ..errors import ConfigError, OmmpError
 from ..geometry import Pose2D
@@ -82,36 +82,8 @@ def main() -> None:
     rospy.on_shutdown(shutdown)
     adapter = _Adapter(driver, f"{config.model} on {describe(params)}")
     if config.tx_realtime_priority > 0:
-        realtime_node_threads(max(1, config.tx_realtime_priority - 2))
+        realtime_other_threads(max(1, config.tx_realtime_priority - 2))
     adapter.spin()
-
-
-def realtime_node_threads(priority: int) -> None:
-    """Every thread of this process but the main one still on the normal scheduler gets SCHED_RR ``priority``.
-
-    The 0x111 thread (``tx_realtime_priority``) needs the GIL for each frame, and a
-    rospy thread that holds it while preempted by the rest of a busy machine held the
-    tick back: 4-robot fleets on 2 cores lost 0x111 frames down to 178 Hz in 1-s
-    windows with only the tx and rx threads real-time. Threads rospy starts later
-    inherit the priority from the thread that starts them. A short switch interval
-    makes a holder hand the GIL over within 0.5 ms, not 5. The main thread stays normal:
-    real-time, the node no longer ended on SIGINT (roslaunch escalated to SIGKILL, so the
-    zero-speed frames and standby of a clean shutdown were never sent). Round-robin, so
-    that threads of one priority share a core. Warns once where not permitted.
-    """
-    sys.setswitchinterval(0.0005)
-    for tid in os.listdir("/proc/self/task"):
-        if int(tid) == os.getpid():
-            continue  # the main thread
-        try:
-            if os.sched_getscheduler(int(tid)) == os.SCHED_OTHER:
-                os.sched_setscheduler(int(tid), os.SCHED_RR, os.sched_param(priority))
-        except ProcessLookupError:
-            continue  # the thread ended meanwhile
-        except OSError as err:
-            rospy.logwarn("base_driver: cannot give the node's threads real-time priority %d (%s); "
-                          "running without", priority, err)
-            return
 
 
 class _Adapter:
