@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
 """rostest: the full stack drives a fleet home safely, and a dead local planner stops only its robot."""
+import collections
 import math
 import threading
 import time
@@ -12,7 +13,7 @@ from geometry_msgs.msg import PoseStamped
 
 from ommp_ros1.can import codec
 from ommp_ros1.can.bus import open_bus
-from ommp_ros1.msg import RobotState
+from ommp_ros1.msg import LocalTrajectory, MovingObstacleArray, RobotState
 from ommp_ros1.ros.fleet_spawner import can_channel
 from ommp_ros1.scenario import load_named
 
@@ -20,6 +21,9 @@ START_TIMEOUT_S = 1200.0  # first run: the local NLP compiles before the robots 
 MOTION_ID = 0x111
 RATE_TOLERANCE_HZ = 10.0  # 5 %: a loaded 2-core CI machine; `bench can` measures the real jitter
 GOAL_TOLERANCE_M = 0.3
+SEEN_TOLERANCE_M = 0.1  # the global planner places a dead robot by its base's odometry
+PLAN_LETTER = {LocalTrajectory.SOLVED: "S", LocalTrajectory.FALLBACK: "F", LocalTrajectory.BRAKING: "B",
+               LocalTrajectory.EVADING: "E", LocalTrajectory.OVERDUE: "O"}
 
 
 class Fleet:
@@ -33,6 +37,14 @@ class Fleet:
                      for rid in ids]
         self.subs += [rospy.Subscriber(f"{rid}/state", RobotState, self._on_state, rid, queue_size=20)
                       for rid in ids]
+        # what each robot planned and said, for the trace of the closest encounter
+        self.plans = {rid: collections.deque(maxlen=20000) for rid in ids}
+        self.says = {rid: collections.deque(maxlen=2000) for rid in ids}
+        self.subs += [rospy.Subscriber(f"{rid}/local_trajectory", LocalTrajectory, self._on_plan, rid,
+                                       queue_size=20) for rid in ids]
+        self.unresponsive = {}  # where the global planner tells the fleet a dead robot stands
+        self.subs.append(rospy.Subscriber("unresponsive_robots", MovingObstacleArray, self._on_unresponsive,
+                                          queue_size=5))
 
     def _on_pose(self, msg, rid):
         xy = (msg.pose.position.x, msg.pose.position.y)
@@ -44,11 +56,45 @@ class Fleet:
                     if d < self.min_separation:
                         self.min_separation, self.closest = d, (rid, other, rospy.get_time())
 
+    def _on_unresponsive(self, msg):
+        with self.lock:
+            self.unresponsive = {o.id: (o.points[0].x, o.points[0].y) for o in msg.obstacles if o.points}
+
+    def _on_plan(self, msg, rid):
+        with self.lock:
+            self.plans[rid].append((rospy.get_time(), PLAN_LETTER.get(msg.status, "?"), msg.solve_time,
+                                    msg.cycle_time))
+
     def _on_state(self, msg, rid):
         with self.lock:
+            said = self.says[rid]
+            if not said or said[-1][1:] != (msg.status, msg.message):
+                said.append((rospy.get_time(), msg.status, msg.message))
             self.state[rid] = msg
             if msg.status == RobotState.MOVING and rid not in self.moving_since:
                 self.moving_since[rid] = rospy.get_time()
+
+    def encounter(self, before_s=3.0, after_s=0.5, bucket_s=0.5):
+        """Lines tracing the two robots of the closest encounter around it: per ``bucket_s``, the
+        plans they published (S solved, F tail, B braking, E evading, O overdue) with the longest
+        solve and cycle, then what their states said."""
+        if self.closest is None:
+            return []
+        a, b, t = self.closest
+        lines = [f"closest encounter: {a}-{b} {self.min_separation:.3f} m at t0 (plans: S solved, F tail, "
+                 "B braking, E evading, O overdue; solve / cycle max ms)"]
+        with self.lock:
+            for rid in (a, b):
+                near = [p for p in self.plans[rid] if t - before_s <= p[0] <= t + after_s]
+                for k in range(int((before_s + after_s) / bucket_s)):
+                    lo = t - before_s + k * bucket_s
+                    part = [p for p in near if lo <= p[0] < lo + bucket_s]
+                    if part:
+                        lines.append(f"  {rid} t0{lo - t:+.1f}s {''.join(p[1] for p in part):<12} "
+                                     f"{max(p[2] for p in part) * 1e3:4.0f} / {max(p[3] for p in part) * 1e3:4.0f}")
+                lines += [f"  {rid} t0{w - t:+.1f}s state {st}: {text}" for w, st, text in self.says[rid]
+                          if t - before_s <= w <= t + after_s]
+        return lines
 
     def status(self, rid):
         with self.lock:
@@ -121,6 +167,11 @@ class FleetTest(unittest.TestCase):
             if time.monotonic() >= arrive_by or all(s == RobotState.ARRIVED for s in status.values()):
                 break
             time.sleep(0.5)
+        with fleet.lock:
+            seen = fleet.unresponsive.get(victim)
+        check(seen is not None and math.dist(seen, parked) < SEEN_TOLERANCE_M,
+              f"the fleet sees the dead {victim} where it stands (unresponsive_robots: {seen}, "
+              f"{math.dist(seen, parked) if seen else math.inf:.3f} m from its true pose)")
         # The dead robot may stand where another's goal is: arriving there would be a collision,
         # so that robot must stop as near its goal as the planners' safety distance d0 allows.
         margin = float(rospy.get_param(f"{ids[0]}/local_planner/local_planner/barrier/margin_m", 0.05))
@@ -141,6 +192,8 @@ class FleetTest(unittest.TestCase):
         limit = 2.0 * scenario.robot_radius
         check(fleet.min_separation >= limit, f"true poses never closer than {limit:.2f} m: smallest "
                                              f"{fleet.min_separation:.3f} m {fleet.closest}")
+        if fleet.min_separation < limit:
+            lines += fleet.encounter()
         self.assertFalse(problems, "\n" + "\n".join(lines))
 
 
