@@ -22,16 +22,12 @@ from ..errors import InvalidState
 _EPS = 1e-300
 
 
-def resample(times: np.ndarray, xy: np.ndarray, at: np.ndarray, what: str = "trajectory") -> np.ndarray:
-    """Positions (len(at), 2) [m] of a trajectory at the instants ``at`` [s].
-
-    Linear between samples; before the first sample and after the last one the
-    obstacle holds its first / last position (a published plan that ends means
-    the robot has stopped there).
+def checked(times: np.ndarray, xy: np.ndarray, what: str = "trajectory") -> tuple:
+    """(times, xy) as float arrays, if they make a trajectory: times (n,) strictly
+    increasing, xy (n, 2), all finite.
 
     Raises:
-        InvalidState: times are not increasing or a value is not finite; ``what``
-            names the culprit.
+        InvalidState: they do not; ``what`` names the culprit.
     """
     times = np.asarray(times, dtype=float)
     xy = np.asarray(xy, dtype=float)
@@ -41,7 +37,22 @@ def resample(times: np.ndarray, xy: np.ndarray, at: np.ndarray, what: str = "tra
         raise InvalidState(f"{what}: non-finite time or position")
     if np.any(np.diff(times) <= 0):
         raise InvalidState(f"{what}: times must be strictly increasing")
+    return times, xy
+
+
+def interpolate(times: np.ndarray, xy: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """Positions (len(at), 2) of a :func:`checked` trajectory at the instants ``at`` [s], unchecked.
+
+    Linear between samples; before the first sample and after the last one the
+    obstacle holds its first / last position (a published plan that ends means
+    the robot has stopped there).
+    """
     return np.column_stack([np.interp(at, times, xy[:, 0]), np.interp(at, times, xy[:, 1])])
+
+
+def resample(times: np.ndarray, xy: np.ndarray, at: np.ndarray, what: str = "trajectory") -> np.ndarray:
+    """:func:`interpolate` after :func:`checked` (raises InvalidState naming ``what``)."""
+    return interpolate(*checked(times, xy, what), at)
 
 
 def segment_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -12,7 +12,6 @@ import numpy as np
 
 from .config import LocalPlannerConfig
 from .controller import braking_plan
-from .cylinders import resample
 from .priority import TrajectoryObstacle
 
 
@@ -23,8 +22,8 @@ def d0(config: LocalPlannerConfig, radius_m: float) -> float:
 
 def distance_now(o: TrajectoryObstacle, now: float, state: np.ndarray) -> float:
     """Distance [m] from ``state`` to where ``o``'s trajectory has it at ``now``."""
-    here = resample(o.times, o.xy, np.array([now]), f"obstacle {o.id}")[0]
-    return float(np.hypot(*(here - state[:2])))
+    here = o.position_at(now)
+    return float(np.hypot(here[0] - state[0], here[1] - state[1]))
 
 
 def follows(state: np.ndarray, other: np.ndarray) -> bool:

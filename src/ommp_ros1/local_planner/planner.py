@@ -30,7 +30,7 @@ from ..errors import InvalidState
 from ..gridmap import GridMap
 from .config import LocalPlannerConfig
 from .controller import braking_plan, fallback_plan
-from .cylinders import resample, segment_distance
+from .cylinders import segment_distance
 from .lanes import Lanes
 from .model import NX, discrete_dynamics
 from .nlp import LocalNlp, NlpInput, NlpResult, empty_input
@@ -294,7 +294,7 @@ class LocalPlanner:
 
     def _fill_slot(self, data: NlpInput, j: int, o: TrajectoryObstacle, times, state) -> None:
         bar = self.config.barrier
-        data.obs[j] = resample(o.times, o.xy, times, f"obstacle {o.id}")
+        data.obs[j] = o.at(times)
         data.d0[j] = d0(self.config, o.radius_m)
         r = float(np.hypot(*(data.obs[j, 0] - state[:2])))
         data.b_prev[j] = r - data.d0[j]

@@ -34,6 +34,7 @@ from typing import Optional
 import numpy as np
 
 from ..errors import InvalidState
+from .cylinders import checked, interpolate
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,12 +69,31 @@ class TrajectoryObstacle:
     state0: Optional[np.ndarray] = None
 
     def __post_init__(self) -> None:
+        # checked once here: a neighbour's trajectory is looked up many times a period
+        times, xy = checked(self.times, self.xy, f"obstacle {self.id}")
+        object.__setattr__(self, "times", times)
+        object.__setattr__(self, "xy", xy)
         if not (np.isfinite(self.radius_m) and self.radius_m >= 0):
             raise InvalidState(f"obstacle {self.id}: radius must be finite and >= 0, got {self.radius_m}")
         if self.weight is not None and not np.isfinite(self.weight):
             raise InvalidState(f"obstacle {self.id}: non-finite weight {self.weight}")
         if self.state0 is not None and (np.shape(self.state0) != (5,) or not np.all(np.isfinite(self.state0))):
             raise InvalidState(f"obstacle {self.id}: state0 must be 5 finite numbers, got {self.state0!r}")
+
+    def at(self, instants: np.ndarray) -> np.ndarray:
+        """Positions (len(instants), 2) [m] at ``instants`` [s] (held before and after the trajectory)."""
+        return interpolate(self.times, self.xy, instants)
+
+    def position_at(self, t: float) -> np.ndarray:
+        """Position (2,) [m] at one instant ``t`` [s]: :meth:`at` without its array overhead."""
+        times = self.times
+        if t <= times[0]:
+            return self.xy[0]
+        if t >= times[-1]:
+            return self.xy[-1]
+        k = int(np.searchsorted(times, t, side="right"))  # times[k - 1] <= t < times[k]
+        w = (t - times[k - 1]) / (times[k] - times[k - 1])
+        return self.xy[k - 1] + w * (self.xy[k] - self.xy[k - 1])
 
 
 def outranks(other_id: str, other_weight: Optional[float], my_id: str, my_weight: float,

@@ -153,9 +153,10 @@ def test_malformed_inputs_are_rejected(config):
         planner.step(0.0, np.zeros(3), ReferencePath.from_arrays([[0, 0], [5, 0]]))
     with pytest.raises(InvalidState, match="path 3: xy must be"):
         ReferencePath.from_arrays([1.0, 2.0], what="path 3")
-    bad = TrajectoryObstacle("robot_2", np.array([0.0, 0.0]), np.zeros((2, 2)), 0.3, 5.0)
     with pytest.raises(InvalidState, match="obstacle robot_2: times must be strictly increasing"):
-        planner.step(0.0, np.zeros(5), ReferencePath.from_arrays([[0, 0], [5, 0]]), [bad])
+        TrajectoryObstacle("robot_2", np.array([0.0, 0.0]), np.zeros((2, 2)), 0.3, 5.0)
+    with pytest.raises(InvalidState, match="obstacle robot_2: non-finite"):
+        TrajectoryObstacle("robot_2", np.array([0.0, 1.0]), np.array([[0.0, 0.0], [np.nan, 0.0]]), 0.3, 5.0)
 
 
 def test_blocked_robot_raises_the_replan_flag(config):

@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 from ommp_ros1.errors import InvalidState
 from ommp_ros1.local_planner.cylinders import (min_separation, resample, segment_distance,
                                                segment_distance_sx)
+from ommp_ros1.local_planner.priority import TrajectoryObstacle
 
 coord = st.floats(-5, 5, allow_nan=False)
 
@@ -57,3 +58,13 @@ def test_resample_holds_the_ends():
 def test_resample_rejects_bad_trajectories(times, xy, match):
     with pytest.raises(InvalidState, match=f"forklift.*{match}"):
         resample(np.array(times), np.array(xy, dtype=float), np.array([0.5]), "forklift")
+
+
+def test_an_obstacle_looks_up_one_instant_as_it_resamples_many():
+    rng = np.random.default_rng(3)
+    times = np.cumsum(rng.uniform(0.05, 0.2, 12))
+    ob = TrajectoryObstacle("r9", times, rng.normal(size=(12, 2)), 0.35)
+    instants = np.concatenate([[times[0] - 1.0, times[-1] + 1.0], times, rng.uniform(times[0], times[-1], 50)])
+    for t in instants:
+        assert ob.position_at(float(t)) == pytest.approx(ob.at(np.array([t]))[0], abs=1e-12)
+    assert ob.at(instants) == pytest.approx(resample(times, ob.xy, instants), abs=0.0)

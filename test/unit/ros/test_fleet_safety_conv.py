@@ -7,6 +7,8 @@ import math
 import numpy as np
 import pytest
 
+from ommp_ros1.errors import OmmpError
+
 rospy = pytest.importorskip("rospy")
 
 
@@ -92,7 +94,8 @@ def test_a_trajectory_carries_its_first_state_for_the_guard(msgs, conv):
     traj.points[0].theta, traj.points[0].v_right, traj.points[0].v_left = 0.5, 1.0, 0.8
     ob = conv.trajectory_to_obstacle(traj, None)
     assert ob.state0.tolist() == [0.0, 0.0, 1.0, 0.8, 0.5]
-    assert conv.trajectory_to_obstacle(msgs.LocalTrajectory(robot_id="r1"), None).state0 is None
+    with pytest.raises(OmmpError, match="obstacle r1: need times"):  # the node passes only trajectories with points
+        conv.trajectory_to_obstacle(msgs.LocalTrajectory(robot_id="r1"), None)
 
 
 def test_a_raised_flag_asks_again_after_the_cooldown(msgs):
