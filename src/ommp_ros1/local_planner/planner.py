@@ -326,7 +326,12 @@ class LocalPlanner:
         """The NLP with each solver in turn; if every one fails, the relaxed NLP (see ``_relaxed``).
 
         Returns (result, solver name, relaxed?); a result that is not a success
-        or comes after the time limit is not driven.
+        or comes after the time limit is not driven. A retry that would end past
+        the limit, if it takes as long as the attempt before it (failed and
+        converged relaxed solves take a median 40 and 30 iterations), is not
+        started: over ROS, chains of 200-260 ms at a head-on encounter made both
+        robots drive their stale plans meanwhile and the late answers were
+        dropped (fleet_e2e); on two cores the retries' CPU is the others' too.
         """
         cfg = self.config
         factors = cfg.barrier.relaxed_d0_factors if np.any(data.hard[:count]) else ()
@@ -339,14 +344,17 @@ class LocalPlanner:
         attempts = itertools.chain([(data, warm_x, warm_u, False)], self._relaxed_attempts(data, factors))
         result, used, relaxed = None, names[0], False
         for attempt, wx, wu, relaxed in attempts:
+            began = time.perf_counter()
             for nlp in nlps[:1] if relaxed else nlps:
                 result, used = nlp.solve(attempt, wx, wu), nlp.solver_name
                 cpu += result.cpu_time_s
                 if result.success and self._violation(attempt, result) <= _TOL:
                     break
                 result.success = False
-            if result.success or time.perf_counter() - start > cfg.horizon.solve_time_limit_s:
-                break
+            now = time.perf_counter()
+            elapsed, took = now - start, now - began
+            if result.success or elapsed + took > cfg.horizon.solve_time_limit_s:
+                break  # done, or the next attempt would come late
         result.solve_time_s, result.cpu_time_s = time.perf_counter() - start, cpu
         return result, used, relaxed and result.success
 
