@@ -173,8 +173,10 @@ class FleetTest(unittest.TestCase):
               f"the fleet sees the dead {victim} where it stands (unresponsive_robots: {seen}, "
               f"{math.dist(seen, parked) if seen else math.inf:.3f} m from its true pose)")
         # The dead robot may stand where another's goal is: arriving there would be a collision,
-        # so that robot must stop as near its goal as the planners' safety distance d0 allows.
+        # so that robot must stop as near its goal as the planners' safety distance d0 from a
+        # dead robot allows.
         margin = float(rospy.get_param(f"{ids[0]}/local_planner/local_planner/barrier/margin_m", 0.05))
+        margin += float(rospy.get_param("global_planner/unresponsive_margin", 0.1))  # a dead robot's extra room
         d0 = 2.0 * scenario.robot_radius + margin
         for rid in others:
             spec = next(r for r in scenario.robots if r.id == rid)

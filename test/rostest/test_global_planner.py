@@ -191,6 +191,10 @@ class GlobalPlannerNodeTest(unittest.TestCase):
         self._states_then_silence(dead, float(spot[0]), float(spot[1]))
         self.assertTrue(self._wait(lambda: any(
             t > t0 and dead in [o.id for o in m.obstacles] for t, m in self.unresponsive), 10.0))
+        seen = next(o for t, m in self.unresponsive if t > t0 for o in m.obstacles if o.id == dead)
+        # its radius with the margin of a robot that cannot react (~unresponsive_margin, 0.1 m)
+        self.assertAlmostEqual(seen.radius, self.scenario.robot_radius + 0.1, places=6)
+        self.assertAlmostEqual(seen.points[0].x, float(spot[0]), places=3)
         self.assertTrue(self._wait(lambda: self.paths[rid][-1][1].revision > revision, 30.0),
                         f"{rid} was not replanned round the unresponsive {dead}")
         self.assertTrue(self.paths[rid][-1][1].replanned)

@@ -17,6 +17,10 @@ Parameters:
     ~state_timeout (float, 1.0 s): a robot whose ``state`` is older than this (its
         local planner died), or that has published none this long after the node
         started, is published on ``unresponsive_robots``.
+    ~unresponsive_margin (float, 0.1 m): added to such a robot's radius there. It
+        cannot react and is placed only by its odometry; in a traced fleet_e2e run a
+        robot braking for its goal beside a dead one, its NLP infeasible at 1 m/s,
+        drove tails 8 cm into the dead robot's d0, 3 cm past touching.
 Robots that will not move -- unresponsive ones, and robots whose state has been
     STOPPED or FAILED for ``planner/replan/blocked_after_s`` -- are closed discs in
     every other robot's replans (whatever the request's regions: a local planner
@@ -144,6 +148,9 @@ class GlobalPlannerNode:
         self.radius = config.comm_radius_m
         self.robot_radius = config.robot_radius_m
         self.state_timeout = float(rospy.get_param("~state_timeout", 1.0))
+        self.unresponsive_margin = float(rospy.get_param("~unresponsive_margin", 0.1))
+        if not (math.isfinite(self.unresponsive_margin) and self.unresponsive_margin >= 0.0):
+            raise OmmpError(f"global_planner: ~unresponsive_margin must be >= 0 m, got {self.unresponsive_margin}")
         self._start = {str(r.id): (float(r.start.x), float(r.start.y), float(r.start.yaw)) for r in robots}
         self.tracker = BlockerTracker(self.state_timeout, config.replan.blocked_after_s)
         for rid, (x, y, _) in self._start.items():
@@ -301,7 +308,8 @@ class GlobalPlannerNode:
         self._follow_odometry({b.robot for b in gone}, now)
         for b in gone:
             points = [TrajectoryPoint(t=t, x=b.xy[0], y=b.xy[1]) for t in (0.0, 1.0)]
-            out.obstacles.append(MovingObstacle(id=b.robot, radius=float(self.robot_radius), points=points))
+            out.obstacles.append(MovingObstacle(id=b.robot, radius=float(self.robot_radius + self.unresponsive_margin),
+                                                points=points))
         self.pub_unresponsive.publish(out)
         blockers = self.tracker.blockers(now)
         sent = self.service.set_blockers(blockers, now)
@@ -334,9 +342,9 @@ def main() -> None:
         params = dict(rospy.get_param("~planner", {}) or {})
         params.setdefault("robot_radius_m", radius)
         config = from_dict(GlobalPlannerConfig, params, "~planner")
+        node = GlobalPlannerNode(grid, robots, config)
     except OmmpError as err:
         logbridge.fatal("global_planner: %s", err)
-    node = GlobalPlannerNode(grid, robots, config)
     rospy.loginfo(f"global_planner: {len(node.service.robots)} robots on a {grid.width} x {grid.height} "
                   f"map at {grid.resolution:g} m; planning")
     rospy.on_shutdown(node.shutdown)
