@@ -33,7 +33,9 @@ def main() -> None:
     logbridge.attach()
     port = int(rospy.get_param("~port", DEFAULT_PORT))
     channels = rospy.get_param("~channels", None)
-    priority = int(rospy.get_param("~realtime_priority", 9))
+    priority = rospy.get_param("~realtime_priority", 9)
+    if not isinstance(priority, int) or not 0 <= priority <= 99:
+        logbridge.fatal("can_bus: ~realtime_priority must be an integer 0-99 (0 = off), got %r", priority)
     try:
         broker = BrokerThread(port, channels)
     except OSError as err:
