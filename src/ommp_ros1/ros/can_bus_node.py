@@ -4,8 +4,9 @@ Parameters (private):
     ~port (int, 29536): TCP port on 127.0.0.1 (the broker never binds anything else).
     ~channels (list of str, optional): the channel names clients may open, one per
         robot (default: any name).
-    ~realtime_priority (int, 9; 0 = off): SCHED_RR priority of the broker's threads, one
-        below the drivers' 0x111 threads. The broker stands in for the kernel's CAN stack,
+    ~realtime_priority (int, 7; 0 = off): SCHED_RR priority of the broker's threads, below
+        every thread of the drivers (0x111 10, rx 9, rospy 8: a driver thread holding the GIL
+        must not wait for the broker). The broker stands in for the kernel's CAN stack,
         which the software under test never starves: it stamps the frames the drivers'
         odometry integrates, and every 0x111 frame passes its sockets. (In a fleet_e2e
         run whose 0x111 fell to 176-197 Hz it was the one process on that path still on
@@ -33,7 +34,7 @@ def main() -> None:
     logbridge.attach()
     port = int(rospy.get_param("~port", DEFAULT_PORT))
     channels = rospy.get_param("~channels", None)
-    priority = rospy.get_param("~realtime_priority", 9)
+    priority = rospy.get_param("~realtime_priority", 7)
     if not isinstance(priority, int) or not 0 <= priority <= 99:
         logbridge.fatal("can_bus: ~realtime_priority must be an integer 0-99 (0 = off), got %r", priority)
     try:
