@@ -48,11 +48,11 @@ def state_on_plan(o: TrajectoryObstacle, t: float) -> np.ndarray:
     if t <= start or len(o.times) < 2:
         return np.asarray(o.state0, dtype=float)
     t = min(t, end)
-    k = int(np.clip(np.searchsorted(o.times, t, side="right") - 1, 0, len(o.times) - 2))
+    k, w = o.segment(t)
     seg = o.xy[k + 1] - o.xy[k]
     speed = 0.0 if t >= end else float(np.hypot(*seg)) / float(o.times[k + 1] - o.times[k])
     heading = float(np.arctan2(seg[1], seg[0])) if speed > 0.0 else float(o.state0[4])
-    here = o.xy[k] + (t - float(o.times[k])) / float(o.times[k + 1] - o.times[k]) * seg
+    here = o.xy[k] + w * seg
     return np.array([here[0], here[1], speed, speed, heading])
 
 

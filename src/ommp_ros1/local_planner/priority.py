@@ -84,16 +84,21 @@ class TrajectoryObstacle:
         """Positions (len(instants), 2) [m] at ``instants`` [s] (held before and after the trajectory)."""
         return interpolate(self.times, self.xy, instants)
 
+    def segment(self, t: float) -> tuple:
+        """(k, w): ``t`` [s] lies at fraction ``w`` of the segment from sample k to k + 1
+        (``t`` inside the trajectory, which has at least two samples)."""
+        times = self.times
+        k = min(int(np.searchsorted(times, t, side="right")) - 1, len(times) - 2)
+        return k, (t - times[k]) / (times[k + 1] - times[k])
+
     def position_at(self, t: float) -> np.ndarray:
         """Position (2,) [m] at one instant ``t`` [s]: :meth:`at` without its array overhead."""
-        times = self.times
-        if t <= times[0]:
+        if t <= self.times[0]:
             return self.xy[0]
-        if t >= times[-1]:
+        if t >= self.times[-1]:
             return self.xy[-1]
-        k = int(np.searchsorted(times, t, side="right"))  # times[k - 1] <= t < times[k]
-        w = (t - times[k - 1]) / (times[k] - times[k - 1])
-        return self.xy[k - 1] + w * (self.xy[k] - self.xy[k - 1])
+        k, w = self.segment(t)
+        return self.xy[k] + w * (self.xy[k + 1] - self.xy[k])
 
 
 def outranks(other_id: str, other_weight: Optional[float], my_id: str, my_weight: float,
