@@ -403,17 +403,19 @@ class LocalPlanner:
         """Largest violation [m] of a hard obstacle or map constraint by the solution."""
         p = result.states[:, :2]
         worst = 0.0
-        for j in np.nonzero(data.hard)[0]:
-            rel = p - data.obs[j]
-            gap = data.d0[j] - segment_distance(rel[:-1], rel[1:])
+        hard = np.nonzero(data.hard)[0]
+        if len(hard):
+            rel = p[None] - data.obs[hard]
+            gap = data.d0[hard, None] - segment_distance(rel[:, :-1], rel[:, 1:])
             # A robot that starts inside d0 is only asked to recover (CBF with B(-1) < 0).
-            worst = max(worst, float(np.max(gap)) - max(0.0, -float(data.b_prev[j])))
-        planes = data.planes
-        for k in range(1, len(p)):
-            for rows in (planes[k - 1], planes[k]) if planes.shape[1] else ():
-                worst = max(worst, float(np.max(rows[:, 2] - rows[:, :2] @ p[k])))
-            worst = max(worst, float(data.goal_line[:2] @ p[k] - data.goal_line[2]))
-        return worst
+            worst = max(worst, float(np.max(np.max(gap, axis=1) - np.maximum(0.0, -data.b_prev[hard]))))
+        # batched matmuls: rounded as the 1-D dot products of the NLP's checks (a sum of products is not)
+        planes, column = data.planes, p[1:, :, None]
+        if planes.shape[1]:  # matching point k keeps the half-planes of sets k - 1 and k
+            for rows in (planes[:-1], planes[1:]):
+                worst = max(worst, float(np.max(rows[..., 2] - (rows[..., :2] @ column)[..., 0])))
+        line = data.goal_line
+        return max(worst, float(np.max((line[None, None, :2] @ column)[:, 0, 0] - line[2])))
 
     def _intrusion(self, plan: LocalPlan, data: NlpInput, count: int, skip=()) -> tuple:
         """(depth [cm], -first interval) of ``plan``'s worst intrusion into a chosen obstacle's d0

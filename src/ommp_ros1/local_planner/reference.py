@@ -7,6 +7,7 @@ A :class:`ReferencePath` is the part of a global path the local planner uses:
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Optional, Tuple
@@ -76,6 +77,8 @@ class ReferencePath:
         if len(self.xy) == 1:
             m = len(pts)
             return np.full(m, self.s[0]), np.repeat(self.xy, m, 0), np.tile([1.0, 0.0], (m, 1))
+        if len(pts) == 1:
+            return self._project_one(pts[0])
         a, d, dd, tree, half = self._segments
         vertex_dist, _ = tree.query(pts)
         near = np.unique(np.concatenate(tree.query_ball_point(pts, vertex_dist + half + 1e-9)).astype(int))
@@ -90,6 +93,24 @@ class ReferencePath:
         s = self.s[index] + tau[rows, best] * (self.s[index + 1] - self.s[index])
         tangent = d[best] / np.sqrt(dd[best])[:, None]
         return s, foot[rows, best], tangent
+
+    def _project_one(self, point: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`project` of one point, against every segment: for one point that is faster
+        than the k-d tree's queries, with the same arithmetic (so the same answer)."""
+        a, d, dd, _, _ = self._segments
+        ax, ay, dx, dy = self._columns
+        rx, ry = point[0] - ax, point[1] - ay
+        tau = np.clip((rx * dx + ry * dy) / dd, 0.0, 1.0)
+        fx, fy = ax + tau * dx, ay + tau * dy
+        i = int(np.argmin((point[0] - fx) ** 2 + (point[1] - fy) ** 2))
+        s = self.s[i] + tau[i] * (self.s[i + 1] - self.s[i])
+        return np.array([s]), np.array([[fx[i], fy[i]]]), (d[i] / math.sqrt(dd[i]))[None]
+
+    @cached_property
+    def _columns(self) -> tuple:
+        """The segments' start points and vectors as contiguous x and y columns."""
+        a, d = self._segments[:2]
+        return tuple(np.ascontiguousarray(c) for c in (a[:, 0], a[:, 1], d[:, 0], d[:, 1]))
 
     def point_at(self, s: float) -> np.ndarray:
         """Point (2,) at arc length ``s`` [m], clamped to the path's ends."""

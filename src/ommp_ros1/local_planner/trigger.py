@@ -12,6 +12,7 @@ comparison that decides which path to follow.
 """
 from __future__ import annotations
 
+import math
 from typing import Iterable, Optional
 
 import numpy as np
@@ -28,6 +29,13 @@ def _polyline_gap(a: np.ndarray, b: np.ndarray) -> float:
     rel_a = start - a[:, None]
     rel_b = end - a[:, None]
     return float(np.min(segment_distance(rel_a, rel_b)))
+
+
+def _boxes_apart(a: np.ndarray, b: np.ndarray, gap_m: float) -> bool:
+    """True if the bounding boxes of points ``a`` and ``b`` (n, 2) lie ``gap_m`` [m] or more apart."""
+    dx = max(float(a[:, 0].min() - b[:, 0].max()), float(b[:, 0].min() - a[:, 0].max()), 0.0)
+    dy = max(float(a[:, 1].min() - b[:, 1].max()), float(b[:, 1].min() - a[:, 1].max()), 0.0)
+    return math.hypot(dx, dy) >= gap_m + 1e-9  # the slack covers rounding where the two are equal
 
 
 class ReplanTrigger:
@@ -75,7 +83,10 @@ class ReplanTrigger:
         for path in higher_paths:
             if self.raised or path is None or len(path) == 0:
                 break
-            if _polyline_gap(np.asarray(local_xy, float), np.asarray(path, float)) < d0_m:
+            local, path = np.asarray(local_xy, float), np.asarray(path, float)
+            if _boxes_apart(local, path, d0_m):
+                continue  # cheaper than the gap, which the boxes' distance bounds from below
+            if _polyline_gap(local, path) < d0_m:
                 self.raised, self.reason = True, "common set with a higher-priority neighbour's path"
         return self.raised
 

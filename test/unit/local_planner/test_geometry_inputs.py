@@ -44,10 +44,13 @@ def test_projection_is_the_nearest_point_of_every_segment(xy):
     ref = ReferencePath.from_arrays(xy)
     rng = np.random.default_rng(3)
     points = rng.uniform(xy.min(axis=0) - 2.0, xy.max(axis=0) + 2.0, size=(60, 2))
+    points = np.vstack([points, xy[::max(1, len(xy) // 10)]])  # on vertices: ties between two segments
     together = ref.project(points)
     for k, p in enumerate(points):
         s_ref, foot_ref = _nearest_by_brute_force(ref.xy, ref.s, p)
         alone = ref.project(p)
+        for part in range(3):  # one point (measured against every segment) as in a batch, to the last bit
+            assert np.array_equal(alone[part][0], together[part][k])
         for s, foot in ((together[0][k], together[1][k]), (alone[0][0], alone[1][0])):
             assert np.hypot(*(p - foot)) == pytest.approx(np.hypot(*(p - foot_ref)), abs=1e-9)
             if np.allclose(foot, foot_ref, atol=1e-9):  # equidistant feet (the U-turn's axis) may differ

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from ommp_ros1.local_planner.config import TriggerConfig
-from ommp_ros1.local_planner.trigger import ReplanTrigger, prefer_new_path
+from ommp_ros1.local_planner.trigger import ReplanTrigger, _boxes_apart, _polyline_gap, prefer_new_path
 
 LOCAL = np.column_stack([np.linspace(0, 3, 16), np.zeros(16)])
 
@@ -19,6 +19,19 @@ def test_common_set_with_a_higher_path_raises_the_flag():
 def test_far_paths_do_not_raise_it():
     trig = ReplanTrigger(TriggerConfig())
     assert not trig.update(0.0, 10.0, LOCAL, [np.array([[0.0, 3.0], [3.0, 3.0]])], d0_m=0.65)
+
+
+def test_boxes_apart_only_where_the_polylines_are_apart_too():
+    """The bounding boxes' test skips the gap; it must never skip a gap below d0."""
+    rng = np.random.default_rng(7)
+    skipped = 0
+    for _ in range(3000):
+        a = rng.uniform(0, 4, (16, 2)) * [1.0, rng.uniform(0.01, 1.0)]
+        b = rng.uniform(0, 4, (int(rng.integers(1, 8)), 2)) + rng.uniform(-5, 5, 2)
+        if _boxes_apart(a, b, 0.75):
+            skipped += 1
+            assert _polyline_gap(a, b) >= 0.75
+    assert skipped > 300  # the case it is there for
 
 
 def test_no_progress_raises_it_after_the_threshold_and_reset_lowers_it():
