@@ -23,6 +23,7 @@ from typing import Dict, Optional
 
 from ..config import from_dict, load_yaml
 from ..errors import ConfigError
+from .realtime import checked_priority
 
 
 @dataclass(frozen=True)
@@ -181,8 +182,7 @@ class DriverConfig:
         half_period = 0.5 / self.command_rate_hz
         if not (0 <= self.phase_lag_s < half_period and 0 <= self.phase_step_s < 0.1 * half_period):
             raise ValueError("phase_lag_s must be in [0, half a period) and phase_step_s below 5 % of a period")
-        if not 0 <= self.tx_realtime_priority <= 99:
-            raise ValueError(f"tx_realtime_priority must be in 0..99, got {self.tx_realtime_priority}")
+        checked_priority(self.tx_realtime_priority, "tx_realtime_priority")
         if self.shutdown_zero_frames < 1 or self.timing_samples < 0:
             raise ValueError("shutdown_zero_frames must be >= 1 and timing_samples >= 0")
 

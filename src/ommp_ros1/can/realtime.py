@@ -14,6 +14,17 @@ import threading
 _LOG = logging.getLogger(__name__)
 
 
+def checked_priority(value, name: str) -> int:
+    """``value`` if it is a real-time priority (an integer 0-99, 0 = normal scheduling).
+
+    Raises:
+        ValueError: it is not; the message names ``name``.
+    """
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 99:
+        raise ValueError(f"{name} must be an integer 0-99 (0 = off), got {value!r}")
+    return value
+
+
 def make_realtime(priority: int) -> None:
     """Give the calling thread SCHED_FIFO ``priority``."""
     try:

@@ -12,6 +12,14 @@ import numpy as np
 import scipy.sparse as sp
 
 
+def step_slices(shape: tuple, dr: int, dc: int) -> tuple:
+    """(here, there): index tuples of the cells of a grid of ``shape`` that have a neighbour
+    (dr, dc) away, and of those neighbours, so ``a[here] & b[there]`` pairs them up."""
+    h, w = shape
+    r0, r1, c0, c1 = max(0, -dr), h - max(0, dr), max(0, -dc), w - max(0, dc)
+    return (slice(r0, r1), slice(c0, c1)), (slice(r0 + dr, r1 + dr), slice(c0 + dc, c1 + dc))
+
+
 def octile_graph(free: np.ndarray) -> sp.csr_matrix:
     """(h*w, h*w) edge costs [cells]: 1 straight, sqrt(2) diagonal, no corner cutting.
 
@@ -25,11 +33,11 @@ def octile_graph(free: np.ndarray) -> sp.csr_matrix:
         for dc in (-1, 0, 1):
             if not (dr or dc):
                 continue
-            r0, r1, c0, c1 = max(0, -dr), h - max(0, dr), max(0, -dc), w - max(0, dc)
-            ok = free[r0:r1, c0:c1] & free[r0 + dr:r1 + dr, c0 + dc:c1 + dc]
+            here, there = step_slices(free.shape, dr, dc)
+            ok = free[here] & free[there]
             if dr and dc:
-                ok &= free[r0 + dr:r1 + dr, c0:c1] & free[r0:r1, c0 + dc:c1 + dc]
-            src = idx[r0:r1, c0:c1][ok]
+                ok &= free[there[0], here[1]] & free[here[0], there[1]]
+            src = idx[here][ok]
             rows.append(src)
             cols.append(src + dr * w + dc)
             vals.append(np.full(src.size, math.sqrt(2.0) if dr and dc else 1.0))

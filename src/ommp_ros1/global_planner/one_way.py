@@ -32,6 +32,7 @@ from scipy.sparse.csgraph import connected_components
 
 from .ags import coarsen_min
 from .config import OneWayConfig
+from .octile_graph import step_slices
 
 Step = Tuple[int, int]
 STEPS: Tuple[Step, ...] = tuple((dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc)
@@ -114,9 +115,9 @@ def strongly_connected(free: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> 
     allowed = step_masks(rows, cols)
     src, dst = [], []
     for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1)):
-        r0, r1, c0, c1 = max(0, -dr), h - max(0, dr), max(0, -dc), w - max(0, dc)
-        ok = free[r0:r1, c0:c1] & free[r0 + dr:r1 + dr, c0 + dc:c1 + dc] & allowed[dr, dc][r0:r1, c0:c1]
-        cells = idx[r0:r1, c0:c1][ok]
+        here, there = step_slices(free.shape, dr, dc)
+        ok = free[here] & free[there] & allowed[dr, dc][here]
+        cells = idx[here][ok]
         src.append(cells)
         dst.append(cells + dr * w + dc)
     src, dst = np.concatenate(src), np.concatenate(dst)

@@ -23,7 +23,7 @@ import sys
 import rospy
 
 from ..can.broker import DEFAULT_PORT, HOST, BrokerThread
-from ..can.realtime import realtime_other_threads
+from ..can.realtime import checked_priority, realtime_other_threads
 from . import logbridge
 
 
@@ -34,9 +34,10 @@ def main() -> None:
     logbridge.attach()
     port = int(rospy.get_param("~port", DEFAULT_PORT))
     channels = rospy.get_param("~channels", None)
-    priority = rospy.get_param("~realtime_priority", 7)
-    if not isinstance(priority, int) or not 0 <= priority <= 99:
-        logbridge.fatal("can_bus: ~realtime_priority must be an integer 0-99 (0 = off), got %r", priority)
+    try:
+        priority = checked_priority(rospy.get_param("~realtime_priority", 7), "~realtime_priority")
+    except ValueError as err:
+        logbridge.fatal("can_bus: %s", err)
     try:
         broker = BrokerThread(port, channels)
     except OSError as err:

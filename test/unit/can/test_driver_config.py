@@ -34,7 +34,7 @@ def test_overrides_tighten_the_model_limits():
     ({"track_m": -0.4}, "track_m"),
     ({"phase_lag_s": 0.004}, "phase_lag_s"),
     ({"cmd_timeout": 0.1}, "unknown key"),
-    ({"tx_realtime_priority": 100}, "tx_realtime_priority must be in 0..99"),
+    ({"tx_realtime_priority": 100}, "tx_realtime_priority must be an integer 0-99"),
 ])
 def test_bad_driver_config_is_rejected_by_name(data, match):
     with pytest.raises(ConfigError, match=match):
