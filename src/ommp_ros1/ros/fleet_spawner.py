@@ -246,10 +246,21 @@ def _default_launch() -> str:
     return os.path.join(rospkg.RosPack().get_path("ommp_ros1"), "launch", "robot.launch")
 
 
-def _watch_states(watch: FleetWatch, ids: Sequence[str]) -> list:
+def _watch_states(watch: FleetWatch, ids: Sequence[str]) -> dict:
+    """A subscriber per robot's state until its first message: the spawner only needs to know the
+    robot is up, and receiving every robot's 20 Hz states took it 6 % of a core at 4 robots."""
     from ommp_ros1.msg import RobotState
-    return [rospy.Subscriber(f"{rid}/state", RobotState, lambda _m, r=rid: watch.saw_state(r),
-                             queue_size=1) for rid in ids]
+    subs: dict = {}
+
+    def seen(_msg, rid: str) -> None:
+        watch.saw_state(rid)
+        sub = subs.get(rid)  # absent only if the first message beat the assignment below
+        if sub is not None:
+            sub.unregister()
+
+    for rid in ids:
+        subs[rid] = rospy.Subscriber(f"{rid}/state", RobotState, seen, rid, queue_size=1)
+    return subs
 
 
 def _check_started(parent, watch: "FleetWatch") -> None:
