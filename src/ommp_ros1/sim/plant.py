@@ -43,28 +43,30 @@ class Plant:
     tolerance: float = 1e-6
 
     def step(self, v_right: float, v_left: float, dt: float) -> np.ndarray:
-        """Apply the command (v_right, v_left) [m/s] for ``dt`` [s]; returns the new state."""
+        """Apply the command (v_right, v_left) [m/s] for ``dt`` [s]; returns the new state.
+
+        Plain floats (as np.clip's arithmetic): it runs 200 times a simulated second per robot.
+        """
         if not (math.isfinite(v_right) and math.isfinite(v_left)):
             v_right = v_left = 0.0  # a base stops on garbage (diff_drive_controller rejects NaN)
-        old = self.state[2:4].astype(float)
-        want = np.array([v_right, v_left], dtype=float)
+        old, want = (float(self.state[2]), float(self.state[3])), (float(v_right), float(v_left))
         self._count(old, want, dt)
-        step = self.limits.wheel_accel_mps2 * dt
-        new = np.clip(want, old - step, old + step)
-        low = -self.limits.wheel_speed_mps if self.limits.allow_reverse else 0.0
-        new = np.clip(new, low, self.limits.wheel_speed_mps)
-        mid = 0.5 * (old + new)
-        moved = simulate(self.state, float(mid[0]), float(mid[1]), dt, self.model)
+        lim = self.limits
+        step = lim.wheel_accel_mps2 * dt
+        low = -lim.wheel_speed_mps if lim.allow_reverse else 0.0
+        new = [min(max(min(max(w, o - step), o + step), low), lim.wheel_speed_mps) for w, o in zip(want, old)]
+        mid = [0.5 * (o + n) for o, n in zip(old, new)]
+        moved = simulate(self.state, mid[0], mid[1], dt, self.model)
         moved[2:4] = new
         self.odometer_m += abs(0.5 * (mid[0] + mid[1])) * dt
         self.state = moved
         return moved
 
-    def _count(self, old: np.ndarray, want: np.ndarray, dt: float) -> None:
+    def _count(self, old: tuple, want: tuple, dt: float) -> None:
         slack = 1.0 + self.tolerance
-        accel = float(np.max(np.abs(want - old))) / dt
+        accel = max(abs(want[0] - old[0]), abs(want[1] - old[1])) / dt
         self.max_accel_mps2 = max(self.max_accel_mps2, accel)
         if accel > self.limits.wheel_accel_mps2 * slack + 1e-9:
             self.accel_excess += 1
-        if float(np.max(np.abs(want))) > self.limits.wheel_speed_mps * slack + 1e-9:
+        if max(abs(want[0]), abs(want[1])) > self.limits.wheel_speed_mps * slack + 1e-9:
             self.speed_excess += 1
