@@ -138,19 +138,36 @@ def grid_from_msg(msg: OccupancyGrid) -> GridMap:
     return GridMap(data, float(msg.info.resolution), (origin.x, origin.y, origin.yaw), source="map topic")
 
 
+def number_param(name: str, value, positive: bool = False) -> float:
+    """``value`` of parameter ``name`` as a finite float, >= 0 (> 0 if ``positive``).
+
+    Raises:
+        OmmpError: it is not; the message names the parameter.
+    """
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        out = math.nan
+    if not (math.isfinite(out) and (out > 0.0 if positive else out >= 0.0)):
+        raise OmmpError(f"global_planner: {name} must be a number {'>' if positive else '>='} 0, got {value!r}")
+    return out
+
+
 class GlobalPlannerNode:
     """Wires a FleetService to the fleet's topics."""
 
     def __init__(self, grid: GridMap, robots, config: GlobalPlannerConfig) -> None:
+        # every number read (and refused, naming it) before anything starts
         self.frame_id = rospy.get_param("~frame_id", "map")
+        v_ref = number_param("~v_ref", rospy.get_param("~v_ref", 0.5), positive=True)
+        self.state_timeout = number_param("~state_timeout", rospy.get_param("~state_timeout", 1.0), positive=True)
+        self.unresponsive_margin = number_param("~unresponsive_margin", rospy.get_param("~unresponsive_margin", 0.1))
+        neighbour_rate = number_param("~neighbour_rate", rospy.get_param("~neighbour_rate", 10.0), positive=True)
+        rebroadcast = number_param("~rebroadcast_rate", rospy.get_param("~rebroadcast_rate", 0.0))
         self.service = FleetService(GlobalPlanner(grid, config), robots, self._on_outcome,
-                                    config.comm_radius_m, float(rospy.get_param("~v_ref", 0.5)))
+                                    config.comm_radius_m, v_ref)
         self.radius = config.comm_radius_m
         self.robot_radius = config.robot_radius_m
-        self.state_timeout = float(rospy.get_param("~state_timeout", 1.0))
-        self.unresponsive_margin = float(rospy.get_param("~unresponsive_margin", 0.1))
-        if not (math.isfinite(self.unresponsive_margin) and self.unresponsive_margin >= 0.0):
-            raise OmmpError(f"global_planner: ~unresponsive_margin must be >= 0 m, got {self.unresponsive_margin}")
         self._start = {str(r.id): (float(r.start.x), float(r.start.y), float(r.start.yaw)) for r in robots}
         self.tracker = BlockerTracker(self.state_timeout, config.replan.blocked_after_s)
         for rid, (x, y, _) in self._start.items():
@@ -175,9 +192,7 @@ class GlobalPlannerNode:
                              queue_size=1)
         self.service.start()
         self.service.plan_all()
-        rospy.Timer(rospy.Duration(1.0 / float(rospy.get_param("~neighbour_rate", 10.0))),
-                    self._publish_neighbours)
-        rebroadcast = float(rospy.get_param("~rebroadcast_rate", 0.0))
+        rospy.Timer(rospy.Duration(1.0 / neighbour_rate), self._publish_neighbours)
         if rebroadcast > 0.0:
             rospy.Timer(rospy.Duration(1.0 / rebroadcast), self._rebroadcast)
 
