@@ -80,10 +80,11 @@ class ReplanTrigger:
         if self.max_pace_mps is None and now - self._since >= self.config.stall_time_s:
             self.raised, self.reason = True, f"no progress for {now - self._since:.1f} s"
             self.max_pace_mps = self.config.progress_min_m / (now - self._since)
+        local = np.asarray(local_xy, float)
         for path in higher_paths:
             if self.raised or path is None or len(path) == 0:
                 break
-            local, path = np.asarray(local_xy, float), np.asarray(path, float)
+            path = np.asarray(path, float)
             if _boxes_apart(local, path, d0_m):
                 continue  # cheaper than the gap, which the boxes' distance bounds from below
             if _polyline_gap(local, path) < d0_m:

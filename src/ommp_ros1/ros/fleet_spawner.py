@@ -248,7 +248,7 @@ def _default_launch() -> str:
 
 def _watch_states(watch: FleetWatch, ids: Sequence[str]) -> dict:
     """A subscriber per robot's state until its first message: the spawner only needs to know the
-    robot is up, and receiving every robot's 20 Hz states took it 6 % of a core at 4 robots."""
+    robot is up (receiving every robot's 20 Hz states kept 1.3 % of a core busy at 4 robots)."""
     from ommp_ros1.msg import RobotState
     subs: dict = {}
 
