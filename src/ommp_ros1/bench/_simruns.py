@@ -32,6 +32,24 @@ def cpu_s() -> float:
                for f in ("ru_utime", "ru_stime"))
 
 
+def add_local_config_option(parser) -> None:
+    """``--local-config YAML``: the local planner parameters to A/B a change against the shipped ones."""
+    parser.add_argument("--local-config", metavar="YAML", default=None,
+                        help="local planner parameters instead of config/local_planner.yaml (to A/B a change)")
+
+
+def planners_for(args) -> Tuple[Any, Any]:
+    """The shipped (global, local) configurations, the local one from ``--local-config`` if given;
+    read once per benchmark, so every run of it uses the same parameters."""
+    from ..config import from_dict, load_yaml
+    from ..local_planner import LocalPlannerConfig
+    from ..sim.run import shipped_configs
+    planners = shipped_configs()
+    if args.local_config:
+        planners = (planners[0], from_dict(LocalPlannerConfig, load_yaml(args.local_config), args.local_config))
+    return planners
+
+
 def run_case(scenario: Scenario, config: SimConfig, out_dir: Optional[Path] = None,
              planners: Optional[Tuple[Any, Any]] = None) -> Dict[str, Any]:
     """Simulate once (no plots) with the planners' configurations (default: the shipped ones).

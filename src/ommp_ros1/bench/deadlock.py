@@ -28,8 +28,8 @@ from typing import Any, Dict, List, Optional
 
 from .. import scenario as scenarios
 from ..sim.config import SimConfig
-from ..sim.run import perturbed, shipped_configs
-from ._simruns import over_seeds, quiet, run_case, table, with_config, write_json
+from ..sim.run import perturbed
+from ._simruns import add_local_config_option, over_seeds, planners_for, quiet, run_case, table, with_config, write_json
 
 HELP = "deadlock families (circle swap, single lane, junction) over seeds: arrival and deadlock rates"
 
@@ -51,6 +51,7 @@ def register(parser: argparse.ArgumentParser) -> None:
                         help="processes per run solving the local planners (default: the simulator's, "
                              "one per core with >= 4 robots each; the figures do not depend on it)")
     parser.add_argument("--json", metavar="FILE", help="write the figures as JSON (after every run)")
+    add_local_config_option(parser)
     parser.add_argument("--merge", action="store_true",
                         help="keep the other families and rules in the --json file, also those that "
                              "benchmarks running at the same time write (runs split up)")
@@ -64,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
     doc: Dict[str, Any] = {"families": {}}
     if args.merge and args.json and Path(args.json).is_file():
         _parse(args.json, Path(args.json).read_text())  # a bad file stops the benchmark before any run
-    planners = shipped_configs()  # once: every run of this benchmark uses the same parameters
+    planners = planners_for(args)  # once: every run of this benchmark uses the same parameters
     rows = []
     for family in args.families:
         for rule in args.rules:

@@ -38,10 +38,9 @@ from pathlib import Path
 from typing import Any, Dict
 
 from .. import scenario as scenarios
-from ..config import from_dict, load_yaml
-from ..local_planner import LocalPlannerConfig
 from ..sim.config import SimConfig
-from ._simruns import median, over_seeds, quiet, ratio, run_case, table, with_config, write_json
+from ._simruns import (add_local_config_option, median, over_seeds, planners_for, quiet, ratio, run_case, table,
+                       with_config, write_json)
 
 HELP = "fleet simulations (warehouse, random, MovingAI): --priority remaining vs id, same run"
 
@@ -73,8 +72,7 @@ def register(parser: argparse.ArgumentParser) -> None:
                         help="priority rules to run per case (default both, compared in the same run)")
     parser.add_argument("--one-way", action="store_true",
                         help="narrow corridors become one-way streets (global_planner/one_way.py)")
-    parser.add_argument("--local-config", metavar="YAML", default=None,
-                        help="local planner parameters instead of config/local_planner.yaml (to A/B a change)")
+    add_local_config_option(parser)
 
 
 def load_case(case: str, movingai_dir: str) -> scenarios.Scenario:
@@ -93,12 +91,10 @@ def run(args: argparse.Namespace) -> int:
     quiet()
     if args.seeds < 1:
         raise SystemExit("--seeds must be >= 1")
-    from ..sim.run import shipped_configs, with_one_way
-    planners = shipped_configs()  # once: every case of this run uses the same parameters
+    from ..sim.run import with_one_way
+    planners = planners_for(args)  # once: every case of this run uses the same parameters
     if args.one_way:
         planners = (with_one_way(planners[0]), planners[1])
-    if args.local_config:
-        planners = (planners[0], from_dict(LocalPlannerConfig, load_yaml(args.local_config), args.local_config))
     base = with_config(SimConfig(), max_time_s=args.max_time, workers=args.workers)
     columns = COLUMNS if args.seeds == 1 else SEED_COLUMNS
     doc: Dict[str, Any] = {"one_way": args.one_way, "cases": {}}

@@ -35,7 +35,7 @@ def canned(monkeypatch):
     with a collision and wall contacts."""
     table = {0: _outcome(0, 4, makespan=20.0), 1: _outcome(1, 2, deadlock_at=30.0),
              2: _outcome(2, 4, collisions=1, makespan=24.0, contacts=3)}
-    monkeypatch.setattr(deadlock, "shipped_configs", lambda: (None, None))
+    monkeypatch.setattr(deadlock, "planners_for", lambda args: (None, None))
     monkeypatch.setattr(deadlock, "_one", lambda family, seed, config, planners: dict(table[seed]))
 
 
@@ -47,6 +47,17 @@ def test_rates_over_seeds(tmp_path, canned):
     assert entry["deadlock_rate"] == pytest.approx(1 / 3, abs=1e-4)
     assert entry["collision_runs"] == 1 and entry["contact_runs"] == 1 and entry["median_makespan_s"] == 22.0
     assert [s["seed"] for s in entry["seeds"]] == [0, 1, 2]
+
+
+def test_local_config_replaces_the_shipped_local_planner_parameters(tmp_path, monkeypatch):
+    seen = []
+    monkeypatch.setattr(deadlock, "_one", lambda family, seed, config, planners: seen.append(planners)
+                        or _outcome(seed, 4, makespan=20.0))
+    yaml_file = tmp_path / "room.yaml"
+    yaml_file.write_text("barrier: {braking_room_steps: 1}\n")
+    args = _args(tmp_path, seeds=1, families=["circle_swap"], rules=["paper"], local_config=str(yaml_file))
+    assert deadlock.run(args) == 0
+    assert seen[0][1].barrier.braking_room_steps == 1
 
 
 def test_the_file_holds_every_run_finished_before_a_failure(tmp_path, monkeypatch, canned):
