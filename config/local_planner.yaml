@@ -30,6 +30,7 @@ barrier:
   radius_m: 8.0
   hard_within_reach: false  # beyond the paper, opt-in: also hard beyond R_l when it can meet this robot inside the horizon
   terminal_stop: true  # beyond the paper: a plan ends where it can still brake short of d0 behind each hard obstacle
+  braking_room_steps: 0  # beyond the paper, opt-in: from the first N matching points, braking stops d0 short of where a robot ahead or braking would stop (0 = off)
   c0: 20.0
   c1: 1.0
   c2: 1.0

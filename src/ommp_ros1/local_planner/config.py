@@ -126,6 +126,12 @@ class BarrierConfig:
     # needs to brake from its predicted speed away from the robot (a safe following gap).
     # Without it a plan may end at d0 at full speed behind a slower robot (README, Fleet safety).
     terminal_stop: bool = True
+    # Beyond the paper: from the first this many matching points the robot can brake straight
+    # to rest d0 short of where each moving hard obstacle that drives away from it or is
+    # about to stop (a robot ahead, a lower robot braking under the guard, a braking robot)
+    # would stop if it braked now: if that one brakes, this robot learns of it a period
+    # later and can still stop (LocalNlp._braking_room; 0 = off; README, Fleet safety).
+    braking_room_steps: int = 0
     max_obstacles: int = 10  # K: slots in the NLP (nearest ones are kept)
     slot_buckets: Tuple[int, ...] = (0, 2, 5, 10)  # one solver per bucket, smallest that fits
 
@@ -141,6 +147,8 @@ class BarrierConfig:
             raise ValueError("barrier.slot_buckets must be >= 0 and end with max_obstacles")
         if self.c1 < 0 or self.c2 <= 0:
             raise ValueError("barrier.c1 must be >= 0 and c2 > 0")
+        if self.braking_room_steps < 0:
+            raise ValueError("barrier.braking_room_steps must be >= 0")
         if any(not 0 <= f < 1 for f in self.relaxed_d0_factors) or \
                 list(self.relaxed_d0_factors) != sorted(self.relaxed_d0_factors, reverse=True):
             raise ValueError("barrier.relaxed_d0_factors must lie in [0, 1), largest first")
@@ -253,6 +261,8 @@ class LocalPlannerConfig:
             raise ValueError("horizon.solve_time_limit_s must not exceed 4 solve periods")
         if not math.isclose(self.horizon.control_hz % self.horizon.solve_hz, 0.0, abs_tol=1e-9):
             raise ValueError("horizon.control_hz must be a multiple of solve_hz")
+        if self.barrier.braking_room_steps > self.horizon.matching_points:
+            raise ValueError("barrier.braking_room_steps must not exceed horizon.matching_points")
 
 
 def without_time_limit(config: LocalPlannerConfig) -> LocalPlannerConfig:

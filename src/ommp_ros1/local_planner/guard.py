@@ -8,10 +8,14 @@ its failed solve is never a collision.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .config import LocalPlannerConfig
 from .controller import braking_plan
+from .cylinders import segment_distance
+from .nlp import SMOOTH_MPS
 from .priority import TrajectoryObstacle
 
 
@@ -88,3 +92,13 @@ def stopping(config: LocalPlannerConfig, o: TrajectoryObstacle, now: float) -> T
     start = max(now, float(o.times[0]))
     stop = braking_plan(start, state_on_plan(o, start), config)
     return TrajectoryObstacle(o.id, stop.times, stop.states[:, :2], o.radius_m, None, None)
+
+
+def braking_room(config: LocalPlannerConfig, state: np.ndarray, point: np.ndarray) -> float:
+    """Distance [m] from ``point`` to the segment ``state`` covers braking straight at the
+    acceleration limit (the numeric twin of ``LocalNlp._braking_room``'s rows, before d0)."""
+    v, half = 0.5 * (state[2] + state[3]), 0.5 * (state[2] - state[3])
+    faster = abs(v) + math.sqrt(half * half + SMOOTH_MPS ** 2) - SMOOTH_MPS
+    reach = v * faster / (2.0 * config.limits.wheel_accel_mps2)
+    end = state[:2] + reach * np.array([np.cos(state[4]), np.sin(state[4])])
+    return float(segment_distance(state[:2] - point, end - point))

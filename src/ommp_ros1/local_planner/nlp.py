@@ -19,7 +19,10 @@ Constraints of stage k, in this order:
   4. k >= 1: static half-planes ``n . p_k >= b`` from the map (sets k-1 and k,
      so the chord p_{k-1} -> p_k stays in the half-planes of its end points),
      then the goal line ``t . p_k <= b`` (no overshoot past the path's end);
-  5. stage N only, with ``barrier.terminal_stop``: for each slot (hard ones
+  5. 1 <= k <= ``barrier.braking_room_steps``: for each slot (bound where it
+     is hard and drives away or ends at rest), braking straight from X_k stops
+     d0 short of where the slot would stop braking now (``LocalNlp._braking_room``);
+  6. stage N only, with ``barrier.terminal_stop``: for each slot (hard ones
      bound), braking room at the horizon's end (see ``LocalNlp._stoppable``).
 Bounds (Eq. d, e): |a| <= a_lim, |v_r|, |v_l| <= v_lim.
 
@@ -61,6 +64,7 @@ _FAR = 1.0e3  # distance of padding obstacles [m]
 # at the values of an earlier solve, which enter the Hessian: a solve then depended on the
 # robot's earlier ones and sometimes took 10-100x the iterations (measured on warehouse-16).
 _SOFT_LB = -_FAR
+SMOOTH_MPS = 0.01  # smoothing of the faster wheel's speed in the braking_room rows [m/s]
 _FEAS_TOL = 1e-5  # accepted constraint violation of a solution (m, m/s, rad)
 
 
@@ -85,6 +89,11 @@ class NlpInput:
         decay: (K,) 1 - gamma; 1 for a slot already inside d0 (then the distance
             must only not shrink, which a robot at rest can always keep).
         planes: (N+1, S, 3) static half-planes (nx, ny, b) around each matching point.
+        brakes: (K,) bool, the ``braking_room`` rows bind for this slot (hard, and
+            driving away from the robot or ending at rest).
+        stop_xy: (K, 2) where each slot would come to rest if it braked now [m].
+        room0: (K,) <= 0, how far the robot's braking from q0 already reaches
+            into such a slot's d0 (its rows ask only for no worse).
         speed_cap: |wheel speed| bound [m/s] below the limit (overload), reached from
             q0's speeds at the acceleration limit; inf = none. A bound, not a parameter.
     """
@@ -103,6 +112,9 @@ class NlpInput:
     b_prev: np.ndarray
     decay: np.ndarray
     planes: np.ndarray
+    brakes: np.ndarray
+    stop_xy: np.ndarray
+    room0: np.ndarray
     speed_cap: float = math.inf
 
 
@@ -128,7 +140,8 @@ def empty_input(config: LocalPlannerConfig, slots: int, sectors: int) -> NlpInpu
         q0=np.zeros(NX), goal=np.zeros(2), stop=0.0, goal_line=np.array([0.0, 0.0, 1.0]), path_scale=1.0, ref=np.zeros((n, 2)), normal=np.tile([0.0, 1.0], (n, 1)),
         obs=np.full((slots, n + 1, 2), _FAR), d0=np.ones(slots), omega=np.zeros(slots),
         hard=np.zeros(slots, dtype=bool), b_prev=np.full(slots, _FAR),
-        decay=np.full(slots, 1.0 - config.barrier.gamma), planes=planes)
+        decay=np.full(slots, 1.0 - config.barrier.gamma), planes=planes,
+        brakes=np.zeros(slots, dtype=bool), stop_xy=np.full((slots, 2), _FAR), room0=np.zeros(slots))
 
 
 class LocalNlp:
@@ -168,34 +181,41 @@ class LocalNlp:
         xs = [ca.SX.sym(f"X{k}", NXA) for k in range(n + 1)]
         us = [ca.SX.sym(f"U{k}", NU) for k in range(n)]
         w, g, eq, cost = [], [], [], 0
+        rows = {"cbf": [], "room": [], "stop": []}  # row indices per kind, to switch slots hard/soft
+
+        def add(expr: ca.SX, equality: bool, kind: str = "") -> None:
+            if kind:
+                rows[kind].append(np.arange(len(eq), len(eq) + expr.shape[0]))
+            g.append(expr)
+            eq.extend([equality] * expr.shape[0])
+
+        room = cfg.barrier.braking_room_steps if k_slots else 0
         for k in range(n):
             w += [xs[k], us[k]]
             nxt = F(xs[k][:NX], us[k])
-            g.append(xs[k + 1] - nxt)
-            eq += [True] * NXA
+            add(xs[k + 1] - nxt, True)
             if k == 0:
-                g.append(xs[0] - P.q0)
-                eq += [True] * NXA
+                add(xs[0] - P.q0, True)
             if k_slots:
                 dist = self._distances(P, k, xs[k][:2], nxt[:2])
                 here = self._point_distances(P, k, xs[k][:2]) if k >= 1 else None
                 prev = P.b_prev if k == 0 else here - P.d0
-                g.append(dist - P.d0 - P.decay * prev)
-                eq += [False] * k_slots
+                add(dist - P.d0 - P.decay * prev, False, "cbf")
                 if k >= 1:  # Omega on the matching points: a soft shaping term, the hard CBF covers the rest
                     soft = ca.fmax(P.d0 + cfg.barrier.soft_extra_m - here, 0.0)
                     cost += ca.dot(P.omega, soft * soft)
             if k >= 1:
-                g.append(self._planes(P, k, xs[k][:2]))
-                eq += [False] * (2 * s_sec + 1)
+                add(self._planes(P, k, xs[k][:2]), False)
+                if k <= room:
+                    add(self._braking_room(P, xs[k]), False, "room")
                 cost += self._tracking(P, k, xs[k][:2])
             cost += cfg.weights.effort * ca.dot(us[k], us[k])
         w.append(xs[n])
-        g.append(self._planes(P, n, xs[n][:2]))
-        eq += [False] * (2 * s_sec + 1)
+        add(self._planes(P, n, xs[n][:2]), False)
+        if room >= n:
+            add(self._braking_room(P, xs[n]), False, "room")
         if k_slots and cfg.barrier.terminal_stop:
-            g.append(self._stoppable(P, xs[n]))
-            eq += [False] * k_slots
+            add(self._stoppable(P, xs[n]), False, "stop")
         pn = xs[n][:2] - P.goal
         cost += self._tracking(P, n, xs[n][:2]) + cfg.weights.terminal * ca.dot(pn, pn)
         cost += cfg.weights.stop * P.stop * ca.dot(xs[n][2:4], xs[n][2:4])
@@ -206,6 +226,8 @@ class LocalNlp:
         key = self._cache_key(ca.Function("nlp", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]]).serialize())
         self.solver = make_solver(self.solver_name, nlp, eq, cfg, key)
         self._bounds(eq)
+        # (stages, K) each; (0, K) where the kind is off
+        self._rows = {kind: np.array(r, dtype=int).reshape(len(r), k_slots) for kind, r in rows.items()}
 
     def _distances(self, P: "_Params", k: int, p_a: ca.SX, p_b: ca.SX) -> ca.SX:
         """Segment distances (K,) of interval [k, k+1] to every slot."""
@@ -233,6 +255,26 @@ class LocalNlp:
             away = ca.fmax(ca.dot(P.obs(j, n) - P.obs(j, n - 1), rel) / (h * dist), 0.0)
             rows.append(dist - P.d0[j] - (towards * towards - away * away) / brake - ca.fmin(P.b_prev[j], 0.0))
         return ca.vertcat(*rows)
+
+    def _braking_room(self, P: "_Params", x: ca.SX) -> ca.SX:
+        """Margins (K,) >= 0 when braking straight from ``x`` at the acceleration limit stops
+        d0 short of each slot's ``stop_xy``, less ``room0`` (<= 0).
+
+        ``stop_xy`` is where the slot would come to rest if it braked now; the rows bind
+        for hard slots that drive away from this robot or end at rest (a robot ahead, a
+        lower robot braking under the guard, a parked one): if that one brakes now, this
+        robot learns of it a period later and can still stop clear (README "Fleet
+        safety"). Braking at the limit keeps the end of the braking segment in place, so
+        a robot whose braking already reaches into d0 (``room0`` < 0) can keep the row.
+        """
+        v, half = 0.5 * (x[2] + x[3]), 0.5 * (x[2] - x[3])
+        # the faster wheel's speed, smoothed: max(|v_r|, |v_l|) has a kink at v_r = v_l,
+        # where a robot driving straight sits, and the solvers stalled on it
+        faster = ca.fabs(v) + ca.sqrt(half * half + SMOOTH_MPS ** 2) - SMOOTH_MPS
+        reach = v * faster / (2.0 * self.config.limits.wheel_accel_mps2)
+        end = x[:2] + reach * ca.vertcat(ca.cos(x[4]), ca.sin(x[4]))
+        return ca.vertcat(*[segment_distance_sx(x[:2] - P.stop_xy(j), end - P.stop_xy(j)) - P.d0[j] - P.room0[j]
+                            for j in range(self.slots)])
 
     def _point_distances(self, P: "_Params", k: int, p: ca.SX) -> ca.SX:
         """Distances (K,) from matching point k to every slot's position at that instant."""
@@ -275,15 +317,6 @@ class LocalNlp:
         self.lbx[:NXA], self.ubx[:NXA] = -np.inf, np.inf
         self.lbg0 = np.zeros(len(eq))
         self.ubg0 = np.where(eq, 0.0, np.inf)
-        # Row indices of every CBF constraint, (N, K), to switch slots hard/soft.
-        rows, idx = [], 0
-        for k in range(self.n):
-            idx += NXA * (2 if k == 0 else 1)
-            rows.append(np.arange(idx, idx + self.slots))
-            idx += self.slots + (2 * self.sectors + 1 if k >= 1 else 0)
-        self._cbf_rows = np.array(rows, dtype=int).reshape(self.n, self.slots)
-        stop = self.slots if self.slots and self.config.barrier.terminal_stop else 0
-        self._stop_rows = np.arange(len(eq) - stop, len(eq))
 
     def _cache_key(self, problem: str) -> str:
         """Hash of everything the generated code depends on: the serialized problem itself
@@ -305,9 +338,9 @@ class LocalNlp:
         lbg = self.lbg0.copy()
         if self.slots:
             soft = ~np.asarray(data.hard, dtype=bool)
-            lbg[self._cbf_rows[:, soft]] = _SOFT_LB
-            if len(self._stop_rows):
-                lbg[self._stop_rows[soft]] = _SOFT_LB
+            lbg[self._rows["cbf"][:, soft]] = _SOFT_LB
+            lbg[self._rows["stop"][:, soft]] = _SOFT_LB
+            lbg[self._rows["room"][:, soft | ~np.asarray(data.brakes, dtype=bool)]] = _SOFT_LB
         lbx, ubx = self._speed_bounds(data)
         args = dict(x0=x0, p=self.params.pack(data), lbx=lbx, ubx=ubx, lbg=lbg, ubg=self.ubg0)
         if self.solver_name == "ipopt" and self._lam is not None:
@@ -379,7 +412,7 @@ class _Built:
     kept); a LocalNlp's own state (Ipopt's multipliers) stays in it.
     """
 
-    _NAMES = ("params", "equality", "_constraints", "solver", "lbx", "ubx", "lbg0", "ubg0", "_cbf_rows", "_stop_rows")
+    _NAMES = ("params", "equality", "_constraints", "solver", "lbx", "ubx", "lbg0", "ubg0", "_rows")
 
     def __init__(self, nlp: "LocalNlp") -> None:
         self.parts = {name: getattr(nlp, name) for name in self._NAMES}
@@ -414,8 +447,10 @@ class _Params:
         self.b_prev = ca.SX.sym("b_prev", k)
         self.decay = ca.SX.sym("decay", k)
         self._planes = ca.SX.sym("planes", 3 * s * (n + 1))
+        self._stop_xy = ca.SX.sym("stop_xy", 2 * k)
+        self.room0 = ca.SX.sym("room0", k)
         self.vector = ca.vertcat(self.q0, self.goal, self.stop, self.goal_line, self.path_scale, self._ref, self._normal, self._obs, self.d0,
-                                 self.omega, self.b_prev, self.decay, self._planes)
+                                 self.omega, self.b_prev, self.decay, self._planes, self._stop_xy, self.room0)
 
     def ref(self, k: int) -> ca.SX:
         return self._ref[2 * (k - 1): 2 * k]
@@ -427,10 +462,13 @@ class _Params:
         i = 2 * (j * (self.n + 1) + k)
         return self._obs[i: i + 2]
 
+    def stop_xy(self, j: int) -> ca.SX:
+        return self._stop_xy[2 * j: 2 * j + 2]
+
     def plane(self, k: int, i: int) -> ca.SX:
         j = 3 * (k * self.s + i)
         return self._planes[j: j + 3]
 
     def pack(self, d: NlpInput) -> np.ndarray:
         return np.concatenate([d.q0, d.goal, [d.stop], d.goal_line, [d.path_scale], np.ravel(d.ref), np.ravel(d.normal), np.ravel(d.obs),
-                               d.d0, d.omega, d.b_prev, d.decay, np.ravel(d.planes)]).astype(float)
+                               d.d0, d.omega, d.b_prev, d.decay, np.ravel(d.planes), np.ravel(d.stop_xy), d.room0]).astype(float)

@@ -36,7 +36,7 @@ from .model import NX, discrete_dynamics
 from .nlp import LocalNlp, NlpInput, NlpResult, empty_input
 from .overload import SolveTiming
 from .plan import AT_REST_MPS, BRAKING, EVADING, FALLBACK, SOLVED, LocalPlan
-from .guard import d0, distance_now, follows, guard_radius, state_on_plan, stopping
+from .guard import braking_room, d0, distance_now, follows, guard_radius, state_on_plan, stopping
 from .priority import PriorityMemory, TrajectoryObstacle
 from .reference import ReferencePath
 from .standstill import gets_on, path_warm, standing, waits_for
@@ -46,6 +46,7 @@ from .trigger import ReplanTrigger
 LOG = logging.getLogger(__name__)
 _TOL = 1e-3  # accepted constraint violation of a returned solution [m]
 _LINE_TOL = 0.02  # the goal line lies this far past the path's end [m]
+_ROOM_SLACK_M = 0.01  # a braking_room row may lose this much from now [m] (see _brake_now)
 
 
 class LocalPlanner:
@@ -302,6 +303,25 @@ class LocalPlanner:
         data.hard[j] = r < bar.hard_radius_m or (bar.hard_within_reach
                                                  and self._can_meet(data.obs[j], data.d0[j], times, state))
         data.omega[j] = 0.0 if data.hard[j] else bar.c0 / (bar.c1 * r + bar.c2)
+        if bar.braking_room_steps and data.hard[j]:
+            self._brake_now(data, j, state)
+
+    def _brake_now(self, data: NlpInput, j: int, state: np.ndarray) -> None:
+        """Slot j's ``braking_room`` inputs: where it would stop braking now (from its predicted
+        velocity over the first interval), and whether the rows bind: it moves, and it drives
+        away from this robot or its prediction ends at rest."""
+        obs, h = data.obs[j], self.config.horizon.step_s
+        velocity = (obs[1] - obs[0]) / h
+        speed = float(np.hypot(*velocity))
+        data.stop_xy[j] = obs[0] + velocity * speed / (2.0 * self.config.limits.wheel_accel_mps2)
+        rests = float(np.hypot(*(obs[-1] - obs[-2]))) <= AT_REST_MPS * h
+        away = float(velocity @ (obs[0] - state[:2])) > 0.0
+        # one at rest all along (parked) cannot brake: the CBF keeps clear of it. Leaving out
+        # robots that cross rather than lead (within 45 degrees) cost collisions (README).
+        data.brakes[j] = speed > AT_REST_MPS and (rests or away)
+        # the slack keeps an interior: with none, a robot whose braking reaches into d0 has exactly
+        # one feasible control (braking at the limit), on which interior-point solvers stall
+        data.room0[j] = min(0.0, braking_room(self.config, state, data.stop_xy[j]) - data.d0[j]) - _ROOM_SLACK_M
 
     def _can_meet(self, obs: np.ndarray, d0: float, times: np.ndarray, state: np.ndarray) -> bool:
         """True if the obstacle's predicted positions ``obs`` come within this robot's reach at full
