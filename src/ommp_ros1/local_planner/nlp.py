@@ -261,10 +261,10 @@ class LocalNlp:
         d0 short of each slot's ``stop_xy``, less ``room0`` (<= 0).
 
         ``stop_xy`` is where the slot would come to rest if it braked now; the rows bind
-        for hard slots that drive away from this robot or end at rest (a robot ahead, a
-        lower robot braking under the guard, a parked one): if that one brakes now, this
-        robot learns of it a period later and can still stop clear (README "Fleet
-        safety"). Braking at the limit keeps the end of the braking segment in place, so
+        for moving hard slots that drive away from this robot or end at rest (a robot
+        ahead, a lower robot braking under the guard, a robot braking off its plan; see
+        ``LocalPlanner._brake_now``): if that one brakes now, this robot learns of it a
+        period later and can still stop clear (README "Fleet safety" rule 11). Braking at the limit keeps the end of the braking segment in place, so
         a robot whose braking already reaches into d0 (``room0`` < 0) can keep the row.
         """
         v, half = 0.5 * (x[2] + x[3]), 0.5 * (x[2] - x[3])
