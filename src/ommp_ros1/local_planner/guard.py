@@ -16,7 +16,12 @@ from .config import LocalPlannerConfig
 from .controller import braking_plan
 from .cylinders import segment_distance
 from .nlp import SMOOTH_MPS
+from .plan import AT_REST_MPS
 from .priority import TrajectoryObstacle
+
+# the slack keeps an interior: with none, a robot whose braking reaches into d0 has exactly one
+# feasible control (braking at the limit), on which interior-point solvers stall
+ROOM_SLACK_M = 0.01  # a braking_room row may lose this much from now [m]
 
 
 def d0(config: LocalPlannerConfig, radius_m: float) -> float:
@@ -102,3 +107,20 @@ def braking_room(config: LocalPlannerConfig, state: np.ndarray, point: np.ndarra
     reach = v * faster / (2.0 * config.limits.wheel_accel_mps2)
     end = state[:2] + reach * np.array([np.cos(state[4]), np.sin(state[4])])
     return float(segment_distance(state[:2] - point, end - point))
+
+
+def brake_now(config: LocalPlannerConfig, obs: np.ndarray, d0_m: float, state: np.ndarray) -> tuple:
+    """A hard slot's ``braking_room`` inputs (``NlpInput.stop_xy``, ``brakes``, ``room0``) from its
+    predicted positions ``obs`` (N+1, 2): where it would stop braking now (from its velocity over
+    the first interval), whether the rows bind (it moves, and drives away from ``state`` or its
+    prediction ends at rest), and how far ``state``'s braking already reaches into d0 (<= 0)."""
+    h = config.horizon.step_s
+    velocity = (obs[1] - obs[0]) / h
+    speed = float(np.hypot(*velocity))
+    stop_xy = obs[0] + velocity * speed / (2.0 * config.limits.wheel_accel_mps2)
+    rests = float(np.hypot(*(obs[-1] - obs[-2]))) <= AT_REST_MPS * h
+    away = float(velocity @ (obs[0] - state[:2])) > 0.0
+    # one at rest all along (parked) cannot brake: the CBF keeps clear of it. Leaving out
+    # robots that cross rather than lead (within 45 degrees) cost collisions (README).
+    binds = speed > AT_REST_MPS and (rests or away)
+    return stop_xy, binds, min(0.0, braking_room(config, state, stop_xy) - d0_m) - ROOM_SLACK_M

@@ -263,7 +263,7 @@ class LocalNlp:
         ``stop_xy`` is where the slot would come to rest if it braked now; the rows bind
         for moving hard slots that drive away from this robot or end at rest (a robot
         ahead, a lower robot braking under the guard, a robot braking off its plan; see
-        ``LocalPlanner._brake_now``): if that one brakes now, this robot learns of it a
+        ``guard.brake_now``): if that one brakes now, this robot learns of it a
         period later and can still stop clear (README "Fleet safety" rule 11). Braking at the limit keeps the end of the braking segment in place, so
         a robot whose braking already reaches into d0 (``room0`` < 0) can keep the row.
         """

@@ -36,7 +36,7 @@ from .model import NX, discrete_dynamics
 from .nlp import LocalNlp, NlpInput, NlpResult, empty_input
 from .overload import SolveTiming
 from .plan import AT_REST_MPS, BRAKING, EVADING, FALLBACK, SOLVED, LocalPlan
-from .guard import braking_room, d0, distance_now, follows, guard_radius, state_on_plan, stopping
+from .guard import brake_now, d0, distance_now, follows, guard_radius, state_on_plan, stopping
 from .priority import PriorityMemory, TrajectoryObstacle
 from .reference import ReferencePath
 from .standstill import gets_on, path_warm, standing, waits_for
@@ -46,7 +46,6 @@ from .trigger import ReplanTrigger
 LOG = logging.getLogger(__name__)
 _TOL = 1e-3  # accepted constraint violation of a returned solution [m]
 _LINE_TOL = 0.02  # the goal line lies this far past the path's end [m]
-_ROOM_SLACK_M = 0.01  # a braking_room row may lose this much from now [m] (see _brake_now)
 
 
 class LocalPlanner:
@@ -218,7 +217,7 @@ class LocalPlanner:
         _, foot, tangent = reference.project(warm_x[1:, :2])
         data.ref, data.normal = foot, np.column_stack([-tangent[:, 1], tangent[:, 0]])
         if self.static is not None:
-            data.planes = self._recovering(self.static.half_planes(warm_x[:, :2]), state[:2])
+            data.planes = self.static.recovering(self.static.half_planes(warm_x[:, :2]), state[:2])
         for j, o in enumerate(chosen):
             self._fill_slot(data, j, o, times, state)
         data.path_scale = self._path_scale(data, warm_x)
@@ -237,29 +236,6 @@ class LocalPlanner:
             if gets_on(plan, reference, s_now):
                 return plan
         return replace(stands, solve_time_s=result.solve_time_s)
-
-    def _recovering(self, planes: np.ndarray, p0: np.ndarray) -> np.ndarray:
-        """``planes`` that a robot already too near an obstacle cell can satisfy.
-
-        A robot inside a cell's clearance (pushed there while evading, by
-        braking on a curve, or by tracking error) would make the NLP infeasible
-        at every solve and stand there for good. Each plane it violates by less
-        than the clearance is moved back to where the robot is, for the first half
-        of the horizon, and the slack then shrinks linearly to zero: it may not
-        get closer, and it must be clear by the horizon's end (like the moving
-        obstacles' B(-1) < 0).
-        """
-        if not planes.shape[1]:
-            return planes
-        inside = planes[..., 2] - planes[..., :2] @ p0  # > 0: p0 violates the plane
-        slack = np.where((inside > 0) & (inside <= self.static.clear_m), inside, 0.0)
-        if not np.any(slack):
-            return planes
-        n = len(planes) - 1
-        out = planes.copy()
-        hold = np.minimum(1.0, 2.0 * (1.0 - np.arange(n + 1) / n))  # a robot at rest needs time to start
-        out[..., 2] -= slack * hold[:, None] + 1e-6 * (slack > 0)
-        return out
 
     def _path_scale(self, data: NlpInput, warm_x: np.ndarray) -> float:
         """Lower the path weight when a hard obstacle's trajectory conflicts with the warm start.
@@ -304,24 +280,7 @@ class LocalPlanner:
                                                  and self._can_meet(data.obs[j], data.d0[j], times, state))
         data.omega[j] = 0.0 if data.hard[j] else bar.c0 / (bar.c1 * r + bar.c2)
         if bar.braking_room_steps and data.hard[j]:
-            self._brake_now(data, j, state)
-
-    def _brake_now(self, data: NlpInput, j: int, state: np.ndarray) -> None:
-        """Slot j's ``braking_room`` inputs: where it would stop braking now (from its predicted
-        velocity over the first interval), and whether the rows bind: it moves, and it drives
-        away from this robot or its prediction ends at rest."""
-        obs, h = data.obs[j], self.config.horizon.step_s
-        velocity = (obs[1] - obs[0]) / h
-        speed = float(np.hypot(*velocity))
-        data.stop_xy[j] = obs[0] + velocity * speed / (2.0 * self.config.limits.wheel_accel_mps2)
-        rests = float(np.hypot(*(obs[-1] - obs[-2]))) <= AT_REST_MPS * h
-        away = float(velocity @ (obs[0] - state[:2])) > 0.0
-        # one at rest all along (parked) cannot brake: the CBF keeps clear of it. Leaving out
-        # robots that cross rather than lead (within 45 degrees) cost collisions (README).
-        data.brakes[j] = speed > AT_REST_MPS and (rests or away)
-        # the slack keeps an interior: with none, a robot whose braking reaches into d0 has exactly
-        # one feasible control (braking at the limit), on which interior-point solvers stall
-        data.room0[j] = min(0.0, braking_room(self.config, state, data.stop_xy[j]) - data.d0[j]) - _ROOM_SLACK_M
+            data.stop_xy[j], data.brakes[j], data.room0[j] = brake_now(self.config, data.obs[j], data.d0[j], state)
 
     def _can_meet(self, obs: np.ndarray, d0: float, times: np.ndarray, state: np.ndarray) -> bool:
         """True if the obstacle's predicted positions ``obs`` come within this robot's reach at full

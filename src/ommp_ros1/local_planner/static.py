@@ -41,6 +41,29 @@ class StaticObstacles:
                         + config.static.margin_m)
         self._touch_m = config.model.robot_radius_m + 0.5 * gridmap.resolution
 
+    def recovering(self, planes: np.ndarray, p0: np.ndarray) -> np.ndarray:
+        """``planes`` that a robot already too near an obstacle cell can satisfy.
+
+        A robot inside a cell's clearance (pushed there while evading, by
+        braking on a curve, or by tracking error) would make the NLP infeasible
+        at every solve and stand there for good. Each plane it violates by less
+        than the clearance is moved back to where the robot is, for the first half
+        of the horizon, and the slack then shrinks linearly to zero: it may not
+        get closer, and it must be clear by the horizon's end (like the moving
+        obstacles' B(-1) < 0).
+        """
+        if not planes.shape[1]:
+            return planes
+        inside = planes[..., 2] - planes[..., :2] @ p0  # > 0: p0 violates the plane
+        slack = np.where((inside > 0) & (inside <= self.clear_m), inside, 0.0)
+        if not np.any(slack):
+            return planes
+        n = len(planes) - 1
+        out = planes.copy()
+        hold = np.minimum(1.0, 2.0 * (1.0 - np.arange(n + 1) / n))  # a robot at rest needs time to start
+        out[..., 2] -= slack * hold[:, None] + 1e-6 * (slack > 0)
+        return out
+
     def depth(self, points: np.ndarray) -> np.ndarray:
         """How deep [m] a robot's disc at each of ``points`` (n, 2) reaches into the map's obstacles.
 

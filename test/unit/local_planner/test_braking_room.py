@@ -32,7 +32,7 @@ def leader(config, gap, speed=1.5):
     return TrajectoryObstacle("lead", times, xy, config.model.robot_radius_m, 100.0, state0=state0)
 
 
-SLACK_M = 0.01 + 1e-4  # a row may lose 1 cm a period (``planner._ROOM_SLACK_M``)
+SLACK_M = 0.01 + 1e-4  # a row may lose 1 cm a period (``guard.ROOM_SLACK_M``)
 
 
 def d0(config):
