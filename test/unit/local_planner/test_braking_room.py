@@ -111,3 +111,16 @@ def test_braking_room_is_the_braking_plans_stopping_segment(config):
 def test_a_step_count_outside_the_horizon_is_refused(config, steps):
     with pytest.raises(ValueError, match="braking_room_steps"):
         replace(config, barrier=replace(config.barrier, braking_room_steps=steps)).validate()
+
+
+def test_the_nlp_rows_are_the_numeric_braking_room(config):
+    """``guard.braking_room`` (which sets room0) and the NLP's rows compute the same margin."""
+    config = with_rows(config, 1)
+    lead = leader(config, gap=1.4)
+    planner = LocalPlanner(config, None, robot_id="me")
+    chosen = planner._obstacles(0.0, ME, 30.0, [lead], [])
+    data, warm_x, warm_u = planner._input(0.0, ME, PATH, chosen, 0.0)
+    nlp = planner.solver(len(chosen), config.solver.name)
+    rows = np.asarray(nlp._constraints(nlp._pack(warm_x, warm_u), nlp.params.pack(data))).ravel()[nlp._rows["room"]]
+    expected = braking_room(config, warm_x[1], data.stop_xy[0]) - data.d0[0] - data.room0[0]
+    assert data.brakes[0] and rows[0, 0] == pytest.approx(expected, abs=1e-6)
