@@ -148,7 +148,8 @@ class LocalNlp:
     """One CasADi NLP for (config, K slots) and its solver; reuse it for every solve.
 
     Objects of the same (config, slots, solver, sectors) in one process share the
-    built NLP and solver (see ``_Built``): the second robot's costs nothing to set up.
+    built NLP and solver (see ``_Built``): the second robot's costs nothing to set up;
+    a solver and its fallback share the symbolic problem (``_Problem``).
 
     Args:
         config: the local planner configuration.
@@ -175,6 +176,21 @@ class LocalNlp:
 
     # ---- construction -------------------------------------------------------------
     def _build(self) -> None:
+        # Called under _SHARED_LOCK. The fatrop NLP and its Ipopt fallback are one problem:
+        # formulated once, it was half of a planner's 1.5 s CPU start-up.
+        key = (self.config, self.slots, self.sectors)
+        problem = _PROBLEMS.get(key)
+        if problem is None:
+            problem = self._formulate()
+            _PROBLEMS[key] = problem
+        self._problem = problem
+        self.params, self.equality, self._rows = problem.params, problem.equality, problem.rows
+        self._constraints = problem.constraints
+        self.solver = make_solver(self.solver_name, problem.nlp, problem.equality, self.config,
+                                  self._cache_key(problem.serialized))
+        self._bounds(problem.equality)
+
+    def _formulate(self) -> "_Problem":
         cfg, n, k_slots, s_sec = self.config, self.n, self.slots, self.sectors
         F = discrete_dynamics(cfg.model, cfg.horizon.step_s)
         P = _Params(n, k_slots, s_sec)
@@ -219,15 +235,13 @@ class LocalNlp:
         pn = xs[n][:2] - P.goal
         cost += self._tracking(P, n, xs[n][:2]) + cfg.weights.terminal * ca.dot(pn, pn)
         cost += cfg.weights.stop * P.stop * ca.dot(xs[n][2:4], xs[n][2:4])
-        self.params = P
-        self.equality = eq
         nlp = {"x": ca.vertcat(*w), "p": P.vector, "f": cost, "g": ca.vertcat(*g)}
-        self._constraints = ca.Function("g", [nlp["x"], nlp["p"]], [nlp["g"]])
-        key = self._cache_key(ca.Function("nlp", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]]).serialize())
-        self.solver = make_solver(self.solver_name, nlp, eq, cfg, key)
-        self._bounds(eq)
-        # (stages, K) each; (0, K) where the kind is off
-        self._rows = {kind: np.array(r, dtype=int).reshape(len(r), k_slots) for kind, r in rows.items()}
+        return _Problem(
+            nlp=nlp, params=P, equality=eq,
+            # (stages, K) each; (0, K) where the kind is off
+            rows={kind: np.array(r, dtype=int).reshape(len(r), k_slots) for kind, r in rows.items()},
+            constraints=ca.Function("g", [nlp["x"], nlp["p"]], [nlp["g"]]),
+            serialized=ca.Function("nlp", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]]).serialize())
 
     def _distances(self, P: "_Params", k: int, p_a: ca.SX, p_b: ca.SX) -> ca.SX:
         """Segment distances (K,) of interval [k, k+1] to every slot."""
@@ -412,7 +426,7 @@ class _Built:
     kept); a LocalNlp's own state (Ipopt's multipliers) stays in it.
     """
 
-    _NAMES = ("params", "equality", "_constraints", "solver", "lbx", "ubx", "lbg0", "ubg0", "_rows")
+    _NAMES = ("_problem", "params", "equality", "_constraints", "solver", "lbx", "ubx", "lbg0", "ubg0", "_rows")
 
     def __init__(self, nlp: "LocalNlp") -> None:
         self.parts = {name: getattr(nlp, name) for name in self._NAMES}
@@ -427,6 +441,22 @@ class _Built:
 # configurations does not keep every solver in memory).
 _SHARED: "weakref.WeakValueDictionary[tuple, _Built]" = weakref.WeakValueDictionary()
 _SHARED_LOCK = threading.Lock()
+
+
+@dataclass(eq=False)
+class _Problem:
+    """The symbolic NLP of one (config, slots, sectors), whichever solver solves it."""
+
+    nlp: dict
+    params: "_Params"
+    equality: list
+    rows: Dict[str, np.ndarray]
+    constraints: ca.Function
+    serialized: str  # what the compiled code's cache key hashes
+
+
+# Formulated problems by key, alive while a built NLP uses them (see LocalNlp._build).
+_PROBLEMS: "weakref.WeakValueDictionary[tuple, _Problem]" = weakref.WeakValueDictionary()
 
 
 class _Params:

@@ -34,12 +34,21 @@ def test_same_key_shares_one_built_solver(config):
     assert LocalNlp(other, 2, "fatrop", 0).params is not a.params
 
 
+def test_both_solvers_of_a_key_share_one_formulation(config):
+    fatrop, ipopt = LocalNlp(config, 2, "fatrop", 0), LocalNlp(config, 2, "ipopt", 0)
+    assert fatrop.params is ipopt.params and fatrop._constraints is ipopt._constraints
+    assert fatrop.solver is not ipopt.solver
+    assert LocalNlp(config, 5, "ipopt", 0).params is not fatrop.params
+
+
 def test_unused_solvers_are_freed(config):
     key_config = dataclasses.replace(config, weights=dataclasses.replace(config.weights, effort=0.07))
     nlp = LocalNlp(key_config, 0, "fatrop", 0)
     assert (key_config, 0, "fatrop", 0) in nlpmod._SHARED
+    assert (key_config, 0, 0) in nlpmod._PROBLEMS
     del nlp
     assert (key_config, 0, "fatrop", 0) not in nlpmod._SHARED
+    assert (key_config, 0, 0) not in nlpmod._PROBLEMS
 
 
 def soft_input(config):
