@@ -15,6 +15,8 @@ from typing import Tuple
 import cv2
 import numpy as np
 
+from .errors import MapError
+
 FREE = 0
 OCCUPIED = 100
 UNKNOWN = -1
@@ -38,9 +40,9 @@ class GridMap:
 
     def __post_init__(self) -> None:
         if self.data.ndim != 2 or self.data.size == 0:
-            raise ValueError(f"{self.source}: map data must be a non-empty 2-D array")
+            raise MapError(f"{self.source}: map data must be a non-empty 2-D array")
         if not (math.isfinite(self.resolution) and self.resolution > 0):
-            raise ValueError(f"{self.source}: resolution must be positive, got {self.resolution}")
+            raise MapError(f"{self.source}: resolution must be positive, got {self.resolution}")
         self.data.setflags(write=False)
 
     @property

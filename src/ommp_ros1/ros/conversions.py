@@ -8,6 +8,7 @@ import rospy
 from geometry_msgs.msg import Pose, Pose2D as Pose2DMsg, Quaternion
 from nav_msgs.msg import MapMetaData, OccupancyGrid
 
+from ..errors import MapError
 from ..geometry import Pose2D
 from ..gridmap import GridMap
 
@@ -61,8 +62,16 @@ def grid_info(grid: GridMap, stamp: rospy.Time) -> MapMetaData:
 
 
 def msg_to_grid(msg: OccupancyGrid, source: str = "map topic") -> GridMap:
-    """A nav_msgs/OccupancyGrid as a GridMap."""
-    data = np.asarray(msg.data, dtype=np.int8).reshape(msg.info.height, msg.info.width)
+    """A nav_msgs/OccupancyGrid as a GridMap (same row order).
+
+    Raises:
+        MapError: the cell count does not match width x height, or the grid is empty or
+            its resolution not positive; the message names ``source``.
+    """
+    width, height = msg.info.width, msg.info.height
+    if len(msg.data) != width * height:
+        raise MapError(f"{source}: a {width} x {height} grid needs {width * height} cells, got {len(msg.data)}")
+    data = np.asarray(msg.data, dtype=np.int8).reshape(height, width)
     origin = msg_to_pose(msg.info.origin)
     return GridMap(data=data.copy(), resolution=msg.info.resolution,
                    origin=(origin.x, origin.y, origin.yaw), source=source)

@@ -76,7 +76,7 @@ from ..gridmap import GridMap
 from ..mapfile import load_map
 from ..scenario import load_robots, shipped_paths
 from . import logbridge
-from .conversions import msg_to_pose, pose_to_msg
+from .conversions import msg_to_grid, msg_to_pose, pose_to_msg
 
 STATUS_NAMES = {RobotState.IDLE: "idle", RobotState.MOVING: "moving", RobotState.WAITING: "waiting",
                 RobotState.ARRIVED: "arrived", RobotState.STOPPED: "stopped", RobotState.FAILED: "failed"}
@@ -129,13 +129,6 @@ def odom_in_map(msg: Odometry, start: Tuple[float, float, float]) -> Tuple[float
     p = msg.pose.pose.position
     c, s = np.cos(start[2]), np.sin(start[2])
     return float(start[0] + c * p.x - s * p.y), float(start[1] + s * p.x + c * p.y)
-
-
-def grid_from_msg(msg: OccupancyGrid) -> GridMap:
-    """A nav_msgs/OccupancyGrid as a GridMap (same row order)."""
-    origin = msg_to_pose(msg.info.origin)
-    data = np.asarray(msg.data, dtype=np.int8).reshape(msg.info.height, msg.info.width)
-    return GridMap(data, float(msg.info.resolution), (origin.x, origin.y, origin.yaw), source="map topic")
 
 
 def number_param(name: str, value, positive: bool = False) -> float:
@@ -345,7 +338,7 @@ def _load() -> Tuple[GridMap, list, float]:
     if map_path:
         return load_map(map_path), robots, radius
     rospy.loginfo("global_planner: waiting for the map topic")
-    return grid_from_msg(rospy.wait_for_message("map", OccupancyGrid)), robots, radius
+    return msg_to_grid(rospy.wait_for_message("map", OccupancyGrid), rospy.resolve_name("map")), robots, radius
 
 
 def main() -> None:

@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 
+from ommp_ros1.errors import MapError
 from ommp_ros1.gridmap import GridMap
 
 
@@ -60,8 +61,8 @@ def test_nearest_obstacle_names_the_cell():
     assert grid.nearest_obstacle(x, y, 0.2) == (0.2, None)
 
 
-def test_bad_construction():
-    with pytest.raises(ValueError, match="resolution must be positive"):
+def test_bad_construction_is_a_map_error():  # what the nodes catch: a bad map never ends one half-way
+    with pytest.raises(MapError, match="resolution must be positive"):
         GridMap(np.zeros((2, 2), np.int8), 0.0)
-    with pytest.raises(ValueError, match="non-empty 2-D"):
+    with pytest.raises(MapError, match="non-empty 2-D"):
         GridMap(np.zeros((0,), np.int8), 0.1)
