@@ -30,10 +30,11 @@ Publishes: ``local_trajectory`` (LocalTrajectory, 20 Hz, with the solve's figure
     ``state`` (RobotState, 20 Hz, and at least every 0.1 s while a solve runs long; while it is
     overdue, with a trajectory of status OVERDUE: the last plan slowed, see controller),
     ``replan_request`` (ReplanRequest, when the trigger rises), ``wheel_cmd``
-    (WheelCommand, 200 Hz). A bad configuration ends the node with a fatal log and
+    (WheelCommand, 200 Hz, once the first map's NLP is ready; see start). A bad configuration ends the node with a fatal log and
     exit status 1; a bad input message is logged (throttled) and the robot stops.
 A received map is prepared (its NLP built or loaded) before it is used; until then,
-or for good if it cannot be, the robot is in a controlled stop saying why.
+or for good if it cannot be, the robot is in a controlled stop saying why (before the
+first map's, with no solve and no wheel command: the driver's watchdog holds the base).
 """
 from __future__ import annotations
 
@@ -143,6 +144,7 @@ class LocalPlannerNode:
         # its map arrived ignored the walls and compiled the map-less NLP in its timer, which
         # froze the node for a minute while its neighbours could not hear it.
         self.map_pending = f"waiting for {self.parent}map" if rospy.get_param("~wait_for_map", True) else ""
+        self.control_started = False  # the solve and command timers run (see start)
         self.replan_sent = (-1, -float("inf"))  # (path revision, time [s]) of the last request
         self.last_state: Optional[RobotState] = None
         self.last_state_at = -float("inf")  # time.monotonic() of its publication
@@ -201,6 +203,7 @@ class LocalPlannerNode:
         with self.lock:
             planner.previous, planner.last_solved = self.planner.previous, self.planner.last_solved
             self.planner, self.map_pending = planner, ""
+        self.start_control()
 
     def on_moving(self, msg: MovingObstacleArray) -> None:
         try:
@@ -386,6 +389,28 @@ class LocalPlannerNode:
             return None
         return self.source.overdue_plan(now, solve_state(state, age, self.source.current(), self.config))
 
+    def start(self) -> None:
+        """The heartbeat now; solving and the 200 Hz commands once the map's NLP is ready.
+
+        Preparing takes about 1.5 s of CPU. With the solve and command timers running beside it,
+        each planner of an 8-robot demo got a few percent of a core, most of it spent on those
+        timers, and no planner had finished after 300 s. Until its planner is ready the robot sends
+        no wheel commands: its driver's watchdog holds the base at zero speed, and the heartbeat
+        publishes the state with the reason.
+        """
+        rospy.Timer(rospy.Duration(self.HEARTBEAT_S), self.heartbeat)
+        if not self.map_pending:
+            self.start_control()
+
+    def start_control(self) -> None:
+        with self.lock:
+            if self.control_started:
+                return
+            self.control_started = True
+        horizon = self.config.horizon
+        rospy.Timer(rospy.Duration(1.0 / horizon.solve_hz), self.solve)
+        rospy.Timer(rospy.Duration(1.0 / horizon.control_hz), self.command)
+
     def heartbeat(self, _event=None) -> None:
         """Re-publish the last state at the odometry's pose when no solve has for a while; while
         the plan is overdue, also the trajectory the robot slows along (status OVERDUE).
@@ -396,6 +421,10 @@ class LocalPlannerNode:
         """
         with self.lock:
             last, at, state = self.last_state, self.last_state_at, self.state
+            preparing = self.map_pending if not self.control_started else ""
+        if preparing:
+            self.stop(rospy.get_time(), preparing, state)
+            return
         due = time.monotonic() - self.last_traj_at > self.HEARTBEAT_S
         slowed = self._slowed() if last is not None and due else None  # a forecast only when one is due
         if slowed is not None:
@@ -441,9 +470,6 @@ def main() -> None:
         node = LocalPlannerNode(config)
     except OmmpError as err:
         logbridge.fatal("local_planner: %s", err)
-    horizon = config.horizon
-    rospy.Timer(rospy.Duration(1.0 / horizon.solve_hz), node.solve)
-    rospy.Timer(rospy.Duration(1.0 / horizon.control_hz), node.command)
-    rospy.Timer(rospy.Duration(node.HEARTBEAT_S), node.heartbeat)
+    node.start()
     rospy.on_shutdown(lambda: node.pub_cmd.publish(WheelCommand()))
     rospy.spin()
