@@ -47,6 +47,13 @@ gui=false
 viz=false  # fleet_viz only for rviz: headless, nobody reads its markers, and it took 0.17 of a core
 [ "$rviz" = 1 ] && viz=true
 say "$scenario with $robots robots ($ids); master $ROS_MASTER_URI; output $out"
+# A simulated robot's nodes (planner, driver, its share of the fake bases and the bus) need about
+# 0.4 of a core in real time (README, "Real-time capacity"): say so before a long wait.
+cores=$(nproc)
+if [ $((robots * 4)) -gt $((cores * 10)) ]; then
+  say "note: $robots simulated robots need about $((robots * 4 / 10)) cores in real time, this machine has $cores;" \
+      "expect late solves and slow robots (on 2 cores, ROBOTS=2 met the 50 ms deadlines)"
+fi
 roslaunch -p "$port" ommp_ros1 fleet.launch scenario:="$scenario" robots:="$robots" \
   can_port:="$can_port" record:="$out/fleet.bag" rviz:="$gui" viz:="$viz" startup_timeout:=600 \
   > "$out/launch.log" 2>&1 &
