@@ -33,7 +33,15 @@ def node(msgs, monkeypatch):
     times = 100.0 + 0.1 * np.arange(16)
     node.source.set_plan(plan_from_speeds(times, node.state, np.full((16, 2), 2.0), config, "solved"), 100.0)
     node.clock_at = clock
+    node.control_started, node.map_pending, node.stopped_reason, node.reference = True, "", "", None
     return node
+
+
+def test_before_its_map_is_ready_the_heartbeat_says_why(node, msgs):
+    node.control_started, node.map_pending = False, "preparing the local NLP for the map"
+    node.heartbeat()
+    (state,) = node.sent
+    assert state.status == msgs.RobotState.IDLE and state.message == "preparing the local NLP for the map"
 
 
 def test_on_time_the_heartbeat_repeats_the_state_only(node, msgs):
