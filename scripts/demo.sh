@@ -126,6 +126,7 @@ while not rospy.is_shutdown():
                 print(f"[demo]   {r}: {names.get(states[r].status)}: {states[r].message}")
         sys.exit(1)
     time.sleep(0.5)
+sys.exit("[demo] interrupted before every robot arrived")  # rospy ended the loop (SIGINT)
 EOF
 watch_rc=$?
 set -e
