@@ -177,7 +177,7 @@ class LocalNlp:
     # ---- construction -------------------------------------------------------------
     def _build(self) -> None:
         # Called under _SHARED_LOCK. The fatrop NLP and its Ipopt fallback are one problem:
-        # formulated once, it was half of a planner's 1.5 s CPU start-up.
+        # formulated twice, it took a third of a planner's 1.4 s CPU start-up.
         key = (self.config, self.slots, self.sectors)
         problem = _PROBLEMS.get(key)
         if problem is None:

@@ -30,8 +30,9 @@ Publishes: ``local_trajectory`` (LocalTrajectory, 20 Hz, with the solve's figure
     ``state`` (RobotState, 20 Hz, and at least every 0.1 s while a solve runs long; while it is
     overdue, with a trajectory of status OVERDUE: the last plan slowed, see controller),
     ``replan_request`` (ReplanRequest, when the trigger rises), ``wheel_cmd``
-    (WheelCommand, 200 Hz, once the first map's NLP is ready; see start). A bad configuration ends the node with a fatal log and
-    exit status 1; a bad input message is logged (throttled) and the robot stops.
+    (WheelCommand, 200 Hz, once the first map's NLP is ready; see start). A bad
+    configuration ends the node with a fatal log and exit status 1; a bad input message
+    is logged (throttled) and the robot stops.
 A received map is prepared (its NLP built or loaded) before it is used; until then,
 or for good if it cannot be, the robot is in a controlled stop saying why (before the
 first map's, with no solve and no wheel command: the driver's watchdog holds the base).
@@ -392,9 +393,9 @@ class LocalPlannerNode:
     def start(self) -> None:
         """The heartbeat now; solving and the 200 Hz commands once the map's NLP is ready.
 
-        Preparing takes about 1.5 s of CPU. With the solve and command timers running beside it,
+        Preparing takes about 1 s of CPU. With the solve and command timers running beside it,
         each planner of an 8-robot demo got a few percent of a core, most of it spent on those
-        timers, and no planner had finished after 300 s. Until its planner is ready the robot sends
+        timers, and 5 of 8 had not finished after 300 s. Until its planner is ready the robot sends
         no wheel commands: its driver's watchdog holds the base at zero speed, and the heartbeat
         publishes the state with the reason.
         """
