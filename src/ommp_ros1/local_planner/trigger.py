@@ -60,6 +60,17 @@ class ReplanTrigger:
         self.raised, self.reason, self._best, self._since = False, "", None, now
         self.max_pace_mps = None
 
+    def pause(self, now: float, seconds: float) -> None:
+        """Leave ``seconds`` [s] out of the stall clock: time in which this robot had no plan on
+        time (its own solves late on an overloaded computer), which says nothing about its path.
+
+        An 8-robot ROS demo on 2 cores, every robot slowed by its own late solves, asked for a
+        new path every few seconds (81 replans for one robot in 700 s, driving 35 m of a 24 m
+        path). The simulator's solves are never late, so it never pauses.
+        """
+        if seconds > 0.0:
+            self._since = min(self._since + seconds, now)
+
     def update(self, now: float, remaining_m: float, local_xy: np.ndarray,
                higher_paths: Iterable[np.ndarray], d0_m: float) -> bool:
         """Feed one planning cycle; returns the (possibly newly raised) flag.

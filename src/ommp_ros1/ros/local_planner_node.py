@@ -105,6 +105,10 @@ class PeriodClock:
         self._due = due + self.period
         return due
 
+    def late_s(self, previous: Optional[float], due: float) -> float:
+        """How much later than one period after ``previous`` the period starting at ``due`` began [s]."""
+        return 0.0 if previous is None else max(due - previous - self.period, 0.0)
+
     def take_missed(self) -> int:
         """Periods without a solve since the last call."""
         missed, self._missed = self._missed, 0
@@ -151,6 +155,7 @@ class LocalPlannerNode:
         self.last_state_at = -float("inf")  # time.monotonic() of its publication
         self.last_traj_at = -float("inf")  # time.monotonic() of the last local_trajectory
         self.clock = PeriodClock(1.0 / config.horizon.solve_hz)
+        self.last_due: Optional[float] = None  # the previous solve period's scheduled start [s]
         self.pub_traj = rospy.Publisher("local_trajectory", LocalTrajectory, queue_size=1)
         self.pub_state = rospy.Publisher("state", RobotState, queue_size=1)
         self.pub_replan = rospy.Publisher("replan_request", ReplanRequest, queue_size=1)
@@ -293,6 +298,7 @@ class LocalPlannerNode:
 
     def solve(self, _event=None) -> None:
         due = self.clock.start(time.monotonic())
+        late_s, self.last_due = self.clock.late_s(self.last_due, due), due
         now = rospy.get_time()
         with self.lock:
             reason = self.stale(now)
@@ -317,6 +323,7 @@ class LocalPlannerNode:
             others = [neighbour_obstacle(t, a, st, now, self.odom_timeout) for t, a, st in neighbours if t.points]
             others += [state_only_obstacle(rid, st, now, self.config.model.robot_radius_m) for rid, st in silent]
             start = solve_state(state, age, self.source.current(), self.config)
+            planner.trigger.pause(now, late_s)  # a stall of its own making is no reason to replan
             plan = planner.step(now, start, reference, others, obstacles)
         except OmmpError as err:
             self.stop(now, str(err), state)

@@ -34,6 +34,18 @@ def test_boxes_apart_only_where_the_polylines_are_apart_too():
     assert skipped > 300  # the case it is there for
 
 
+def test_paused_time_does_not_count_towards_a_stall():
+    trig = ReplanTrigger(TriggerConfig(stall_time_s=2.0))
+    trig.update(0.0, 10.0, LOCAL, [], 0.65)
+    trig.pause(2.5, 1.5)  # its own solves were late for 1.5 s of the first 2.5
+    assert not trig.update(2.5, 10.0, LOCAL, [], 0.65)
+    assert trig.update(3.5, 10.0, LOCAL, [], 0.65) and "no progress for 2.0 s" in trig.reason
+    late = ReplanTrigger(TriggerConfig(stall_time_s=2.0))
+    late.update(0.0, 10.0, LOCAL, [], 0.65)
+    late.pause(0.5, 9.0)  # never beyond now: the clock restarts there
+    assert not late.update(2.4, 10.0, LOCAL, [], 0.65) and late.update(2.5, 10.0, LOCAL, [], 0.65)
+
+
 def test_no_progress_raises_it_after_the_threshold_and_reset_lowers_it():
     trig = ReplanTrigger(TriggerConfig(stall_time_s=2.0))
     for t in np.arange(0.0, 1.95, 0.05):

@@ -78,3 +78,11 @@ def test_an_early_callback_moves_the_grid(node):
     clock.start(100.03)  # the first callback woke late; rospy's grid is at 100.0
     assert clock.start(100.05) == pytest.approx(100.05)
     assert clock.start(100.1) == pytest.approx(100.1) and clock.take_missed() == 0
+
+
+def test_late_s_is_the_start_beyond_one_period(node):
+    clock = node.PeriodClock(PERIOD)
+    dues = [clock.start(t) for t in (100.0, 100.06, 100.26)]  # on the grid, then 160 ms late
+    assert clock.late_s(None, dues[0]) == 0.0
+    assert clock.late_s(dues[0], dues[1]) == 0.0
+    assert clock.late_s(dues[1], dues[2]) == pytest.approx(0.16)
