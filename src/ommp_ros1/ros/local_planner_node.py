@@ -149,7 +149,9 @@ class LocalPlannerNode:
         # its map arrived ignored the walls and compiled the map-less NLP in its timer, which
         # froze the node for a minute while its neighbours could not hear it.
         self.map_pending = f"waiting for {self.parent}map" if rospy.get_param("~wait_for_map", True) else ""
-        self.control_started = False  # the solve and command timers run (see start)
+        self.control_started = False  # the solve timer and the command loop run (see start)
+        self.stopping = threading.Event()  # ends the command loop (shutdown)
+        self.cmd_thread: Optional[threading.Thread] = None
         self.replan_sent = (-1, -float("inf"))  # (path revision, time [s]) of the last request
         self.last_state: Optional[RobotState] = None
         self.last_state_at = -float("inf")  # time.monotonic() of its publication
@@ -415,9 +417,37 @@ class LocalPlannerNode:
             if self.control_started:
                 return
             self.control_started = True
-        horizon = self.config.horizon
-        rospy.Timer(rospy.Duration(1.0 / horizon.solve_hz), self.solve)
-        rospy.Timer(rospy.Duration(1.0 / horizon.control_hz), self.command)
+        rospy.Timer(rospy.Duration(1.0 / self.config.horizon.solve_hz), self.solve)
+        self.cmd_thread = threading.Thread(target=self._command_loop, name="wheel_cmd", daemon=True)
+        self.cmd_thread.start()
+
+    def shutdown(self) -> None:
+        """End the command loop, then send zero speed once (the loop must not follow it)."""
+        self.stopping.set()
+        if self.cmd_thread is not None:
+            self.cmd_thread.join(0.1)
+        self.pub_cmd.publish(WheelCommand())
+
+    def _command_loop(self) -> None:
+        """The 200 Hz wheel commands on a monotonic grid.
+
+        Not a rospy.Timer: its bookkeeping (rospy.Time arithmetic and a TimerEvent per call)
+        doubled the loop's cost, and on a starved machine this loop takes most of what the
+        planner process gets, leaving less to its solves.
+        """
+        period = 1.0 / self.config.horizon.control_hz
+        tick = time.monotonic()
+        while not self.stopping.is_set():
+            tick += period
+            delay = tick - time.monotonic()
+            if delay > 0.0 and self.stopping.wait(delay):
+                return
+            if delay < -2.0 * period:  # starved or suspended: resume from now rather than burst
+                tick = time.monotonic()
+            try:
+                self.command()
+            except rospy.ROSException:  # the publisher closed: the node is shutting down
+                return
 
     def heartbeat(self, _event=None) -> None:
         """Re-publish the last state at the odometry's pose when no solve has for a while; while
@@ -462,7 +492,7 @@ class LocalPlannerNode:
                     msg.avoid.extend(Point(p.x, p.y, 0.0) for p in traj.points)
         self.pub_replan.publish(msg)
 
-    def command(self, _event=None) -> None:
+    def command(self) -> None:
         v_r, v_l = self.source.command(rospy.get_time())
         msg = WheelCommand(v_right=v_r, v_left=v_l)
         msg.header.stamp = rospy.Time.now()
@@ -479,5 +509,5 @@ def main() -> None:
     except OmmpError as err:
         logbridge.fatal("local_planner: %s", err)
     node.start()
-    rospy.on_shutdown(lambda: node.pub_cmd.publish(WheelCommand()))
+    rospy.on_shutdown(node.shutdown)
     rospy.spin()
