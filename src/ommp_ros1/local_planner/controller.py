@@ -22,7 +22,10 @@ robot *along that plan's path* to ``overload.speed_mps``: it follows the plan
 on its own clock tau, which runs at k times real time, and commands k times the
 plan's speeds at tau (a differential drive whose wheel speeds are scaled
 together keeps its turning radius, so the path is the same), with k coming
-down at the acceleration limit. A fallback arriving meanwhile (the previous
+down at the acceleration limit. Where the plan reverses, k comes down to 0: the
+robot brakes on its path rather than back along a stale plan, blind to whoever
+moved behind it (an 8-robot demo on 2 cores had robots backing into each other
+so). A fallback arriving meanwhile (the previous
 plan's rest) does not restart the plan's clock; a solved plan or a stop does.
 :meth:`WheelCommandSource.overdue_plan` is what the robot will do meanwhile,
 to publish to its neighbours.
@@ -274,7 +277,7 @@ class WheelCommandSource:
     def _advance(self, plan: LocalPlan, tau: float, k: float, dt: float,
                  max_step_s: float = _WARP_STEP_S) -> Tuple[float, float]:
         """(tau, k) ``dt`` [s] later. Along the plan, k moves towards cap / |plan speed| (at most
-        1) such that the wheel speeds change at most at the acceleration limit, and tau runs at
+        1; 0 where the plan reverses) such that the wheel speeds change at most at the acceleration limit, and tau runs at
         k; past its end k stays and tau runs in real time (``_warp_speeds``)."""
         cap, accel = self.config.overload.speed_mps, self.config.limits.wheel_accel_mps2
         n = max(1, int(math.ceil(dt / max_step_s)))
@@ -283,8 +286,10 @@ class WheelCommandSource:
             if tau > plan.end_time:
                 tau += h
                 continue
-            v = max(abs(w) for w in plan.wheel_speeds(tau))
-            target = cap / v if v > cap else 1.0
+            v_r, v_l = plan.wheel_speeds(tau)
+            v = max(abs(v_r), abs(v_l))
+            # Backing along a stale plan is blind: brake there instead (a fresh plan may reverse).
+            target = 0.0 if v_r + v_l < 0.0 else (cap / v if v > cap else 1.0)
             step = accel * h / max(v, cap)
             k += min(max(target - k, -step), step)
             tau += k * h

@@ -63,6 +63,19 @@ def test_an_overdue_plan_slows_to_the_cap_along_its_path(realtime, config):
     assert _off_path(states, plan, config) < 1e-3  # the plan's own circle
 
 
+def test_an_overdue_plan_is_not_followed_backwards(realtime, config):
+    plan = _curve(config, v=(-1.0, -0.8))  # reversing on an arc
+    realtime.set_plan(plan)
+    ts, cmds, states = _drive(realtime, plan.states[0], 0.0, 1.4, config)
+    assert np.max(np.abs(np.diff(cmds, axis=0))) / DT <= config.limits.wheel_accel_mps2 + 1e-6
+    assert np.all(cmds[ts > 0.15 + 1.0 / 1.5 + 0.02] == pytest.approx(0.0, abs=1e-9))  # braked to rest
+    assert np.all(cmds <= 0.0)  # never driven forwards either
+    np.testing.assert_allclose(cmds[np.any(cmds != 0.0, axis=1), 1] / cmds[np.any(cmds != 0.0, axis=1), 0], 0.8)
+    assert _off_path(states, plan, config) < 1e-3  # braking on the plan's own circle
+    forecast = realtime.overdue_plan(1.4, states[-1])
+    assert np.all(forecast.states[:, 2:4] == pytest.approx(0.0, abs=1e-9))  # what it says it does
+
+
 def test_without_a_wall_clock_the_plan_is_driven_as_planned(config):
     source = WheelCommandSource(config)  # the simulator's
     plan = _curve(config)
