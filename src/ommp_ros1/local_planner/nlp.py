@@ -54,6 +54,7 @@ import numpy as np
 from .config import LocalPlannerConfig
 from .cylinders import segment_distance_sx
 from .model import NU, NX, discrete_dynamics
+from .nlp_params import NlpParams
 from .solvers import OPT_FLAG, make_solver, solver_options
 
 LOG = logging.getLogger(__name__)
@@ -193,7 +194,7 @@ class LocalNlp:
     def _formulate(self) -> "_Problem":
         cfg, n, k_slots, s_sec = self.config, self.n, self.slots, self.sectors
         F = discrete_dynamics(cfg.model, cfg.horizon.step_s)
-        P = _Params(n, k_slots, s_sec)
+        P = NlpParams(n, k_slots, s_sec)
         xs = [ca.SX.sym(f"X{k}", NXA) for k in range(n + 1)]
         us = [ca.SX.sym(f"U{k}", NU) for k in range(n)]
         w, g, eq, cost = [], [], [], 0
@@ -243,12 +244,12 @@ class LocalNlp:
             constraints=ca.Function("g", [nlp["x"], nlp["p"]], [nlp["g"]]),
             serialized=ca.Function("nlp", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]]).serialize())
 
-    def _distances(self, P: "_Params", k: int, p_a: ca.SX, p_b: ca.SX) -> ca.SX:
+    def _distances(self, P: "NlpParams", k: int, p_a: ca.SX, p_b: ca.SX) -> ca.SX:
         """Segment distances (K,) of interval [k, k+1] to every slot."""
         return ca.vertcat(*[segment_distance_sx(p_a - P.obs(j, k), p_b - P.obs(j, k + 1))
                             for j in range(self.slots)])
 
-    def _stoppable(self, P: "_Params", x: ca.SX) -> ca.SX:
+    def _stoppable(self, P: "NlpParams", x: ca.SX) -> ca.SX:
         """Margins (K,) >= 0 when, from the last state ``x``, braking along the line to each
         slot's last position stops short of d0, counting the braking distance the slot has
         from its last predicted speed away from the robot (the two brake alike).
@@ -270,7 +271,7 @@ class LocalNlp:
             rows.append(dist - P.d0[j] - (towards * towards - away * away) / brake - ca.fmin(P.b_prev[j], 0.0))
         return ca.vertcat(*rows)
 
-    def _braking_room(self, P: "_Params", x: ca.SX) -> ca.SX:
+    def _braking_room(self, P: "NlpParams", x: ca.SX) -> ca.SX:
         """Margins (K,) >= 0 when braking straight from ``x`` at the acceleration limit stops
         d0 short of each slot's ``stop_xy``, less ``room0`` (<= 0).
 
@@ -290,17 +291,17 @@ class LocalNlp:
         return ca.vertcat(*[segment_distance_sx(x[:2] - P.stop_xy(j), end - P.stop_xy(j)) - P.d0[j] - P.room0[j]
                             for j in range(self.slots)])
 
-    def _point_distances(self, P: "_Params", k: int, p: ca.SX) -> ca.SX:
+    def _point_distances(self, P: "NlpParams", k: int, p: ca.SX) -> ca.SX:
         """Distances (K,) from matching point k to every slot's position at that instant."""
         return ca.vertcat(*[ca.sqrt(ca.sumsqr(p - P.obs(j, k)) + 1e-12) for j in range(self.slots)])
 
-    def _planes(self, P: "_Params", k: int, p: ca.SX) -> ca.SX:
+    def _planes(self, P: "NlpParams", k: int, p: ca.SX) -> ca.SX:
         """Static half-planes (sets k-1 and k), then the goal line, all >= 0."""
         rows = [P.plane(kk, i) for kk in (k - 1, k) for i in range(self.sectors)]
         line = P.goal_line[2] - P.goal_line[0] * p[0] - P.goal_line[1] * p[1]
         return ca.vertcat(*[r[0] * p[0] + r[1] * p[1] - r[2] for r in rows], line)
 
-    def _tracking(self, P: "_Params", k: int, p: ca.SX) -> ca.SX:
+    def _tracking(self, P: "NlpParams", k: int, p: ca.SX) -> ca.SX:
         """Time as progress along the path's tangent, and the lateral path error.
 
         Progress is measured along the reference tangent (not as distance to a
@@ -448,7 +449,7 @@ class _Problem:
     """The symbolic NLP of one (config, slots, sectors), whichever solver solves it."""
 
     nlp: dict
-    params: "_Params"
+    params: "NlpParams"
     equality: list
     rows: Dict[str, np.ndarray]
     constraints: ca.Function
@@ -457,48 +458,3 @@ class _Problem:
 
 # Formulated problems by key, alive while a built NLP uses them (see LocalNlp._build).
 _PROBLEMS: "weakref.WeakValueDictionary[tuple, _Problem]" = weakref.WeakValueDictionary()
-
-
-class _Params:
-    """Symbolic parameter vector and its numeric packing, in one place."""
-
-    def __init__(self, n: int, k: int, s: int) -> None:
-        self.n, self.k, self.s = n, k, s
-        self.q0 = ca.SX.sym("q0", NX)
-        self.goal = ca.SX.sym("goal", 2)
-        self.stop = ca.SX.sym("stop")
-        self.goal_line = ca.SX.sym("goal_line", 3)
-        self.path_scale = ca.SX.sym("path_scale")
-        self._ref = ca.SX.sym("ref", 2 * n)
-        self._normal = ca.SX.sym("normal", 2 * n)
-        self._obs = ca.SX.sym("obs", 2 * k * (n + 1))
-        self.d0 = ca.SX.sym("d0", k)
-        self.omega = ca.SX.sym("omega", k)
-        self.b_prev = ca.SX.sym("b_prev", k)
-        self.decay = ca.SX.sym("decay", k)
-        self._planes = ca.SX.sym("planes", 3 * s * (n + 1))
-        self._stop_xy = ca.SX.sym("stop_xy", 2 * k)
-        self.room0 = ca.SX.sym("room0", k)
-        self.vector = ca.vertcat(self.q0, self.goal, self.stop, self.goal_line, self.path_scale, self._ref, self._normal, self._obs, self.d0,
-                                 self.omega, self.b_prev, self.decay, self._planes, self._stop_xy, self.room0)
-
-    def ref(self, k: int) -> ca.SX:
-        return self._ref[2 * (k - 1): 2 * k]
-
-    def normal(self, k: int) -> ca.SX:
-        return self._normal[2 * (k - 1): 2 * k]
-
-    def obs(self, j: int, k: int) -> ca.SX:
-        i = 2 * (j * (self.n + 1) + k)
-        return self._obs[i: i + 2]
-
-    def stop_xy(self, j: int) -> ca.SX:
-        return self._stop_xy[2 * j: 2 * j + 2]
-
-    def plane(self, k: int, i: int) -> ca.SX:
-        j = 3 * (k * self.s + i)
-        return self._planes[j: j + 3]
-
-    def pack(self, d: NlpInput) -> np.ndarray:
-        return np.concatenate([d.q0, d.goal, [d.stop], d.goal_line, [d.path_scale], np.ravel(d.ref), np.ravel(d.normal), np.ravel(d.obs),
-                               d.d0, d.omega, d.b_prev, d.decay, np.ravel(d.planes), np.ravel(d.stop_xy), d.room0]).astype(float)
