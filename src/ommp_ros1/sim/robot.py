@@ -64,7 +64,6 @@ class SimRobot:
     last_request: float = -math.inf
     solve_s: List[float] = field(default_factory=list)
     fallbacks: int = 0
-    weights: List[float] = field(default_factory=list)
     _weight_at: tuple = field(default=(None, None, None), repr=False)  # (reference, x, y) of the cached weight
     _weight: float = field(default=0.0, repr=False)
 
