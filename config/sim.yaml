@@ -11,7 +11,7 @@ replan_min_remaining_m: 3.0  # no replanning this close to the goal, unless the 
 parked_margin_m: 0.15        # a parked robot is a closed disc of two radii + this in replans
 arrival_tolerance_m: 0.15    # arrived: this close to the goal ...
 arrival_speed_mps: 0.1       # ... and both wheels slower than this
-stall_time_s: 15.0           # no robot got 0.2 m nearer its goal for this long: deadlock / livelock
+stall_time_s: 15.0           # no robot got 0.2 m nearer its goal or arrived for this long: deadlock / livelock
 progress_min_m: 0.2
 progress_cell_m: 0.2         # cell of the geodesic distance field measuring progress
 yielding: false              # the yielding rule (beyond the paper; see sim/yielding.py)

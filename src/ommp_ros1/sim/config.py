@@ -42,8 +42,8 @@ class SimConfig:
             warehouse-32's staging rows.
         arrival_tolerance_m: a robot has arrived within this distance of its goal [m] ...
         arrival_speed_mps: ... with both wheels slower than this [m/s].
-        stall_time_s: no robot's distance to its goal dropping by ``progress_min_m``
-            for this long stops the run as a deadlock or livelock [s].
+        stall_time_s: no robot's distance to its goal dropping by ``progress_min_m``,
+            and no robot arriving, for this long stops the run as a deadlock or livelock [s].
         progress_min_m: the drop that counts as progress [m].
         progress_cell_m: cell of the geodesic distance field that measures progress [m].
         yielding: the yielding rule of ``yielding.py`` (beyond the paper) is on.

@@ -127,12 +127,18 @@ class StallMonitor:
         self.stall_time_s, self.progress_min_m = stall_time_s, progress_min_m
         self._best: Dict[str, float] = {}
         self._since: Dict[str, float] = {}
+        self._fleet_since = -math.inf  # when any robot last progressed or arrived [s]
 
     def update(self, now: float, rid: str, distance_m: float) -> None:
         """Record ``rid``'s distance to its goal [m] at ``now`` [s]."""
         best = self._best.get(rid)
         if best is None or distance_m < best - self.progress_min_m:
             self._best[rid], self._since[rid] = distance_m, now
+            self._fleet_since = now
+
+    def arrived(self, now: float) -> None:
+        """A robot arrived at ``now`` [s]: progress of the fleet's, whoever is left."""
+        self._fleet_since = now
 
     def idle_s(self, now: float, rid: str) -> float:
         """How long [s] ``rid`` has made no progress."""
@@ -143,5 +149,8 @@ class StallMonitor:
         return [rid for rid in active if self.idle_s(now, rid) >= self.stall_time_s]
 
     def deadlocked(self, now: float, active: Sequence[str]) -> bool:
-        """True if every robot of ``active`` (not yet arrived) is stuck."""
-        return bool(active) and len(self.stuck(now, active)) == len(active)
+        """True if every robot of ``active`` (not yet arrived) is stuck and no robot at all
+        progressed or arrived for ``stall_time_s``: a robot that waited for the last one to
+        arrive (giving way to it) was idle for long, and was about to go on."""
+        return (bool(active) and len(self.stuck(now, active)) == len(active)
+                and now - self._fleet_since >= self.stall_time_s)

@@ -265,6 +265,7 @@ class Fleet:
             if near and slow:
                 robot.arrived_at = self.now
                 robot.source.stop(self.now, "arrived")
+                self.stall.arrived(self.now)
 
     # ---- planning -----------------------------------------------------------------
     def _plan_cycle(self) -> None:

@@ -42,3 +42,16 @@ def test_fleet_is_stuck_only_when_every_active_robot_is():
     assert mon.stuck(3.0, ["a", "b"]) == ["a"]
     assert not mon.deadlocked(3.0, ["a", "b"])
     assert not mon.deadlocked(3.0, [])
+
+
+def test_an_arrival_is_progress_for_whoever_is_left():
+    """Single_lane seed 0: r0 gave way (idle for 25 s) until r3 arrived, and was reported
+    deadlocked the moment r3 did, instead of being left the stall time to go on."""
+    mon = StallMonitor(stall_time_s=10.0, progress_min_m=0.2)
+    mon.update(0.0, "waiting", 5.0)
+    for k in range(31):  # "last" drives home in 30 s
+        mon.update(float(k), "last", 30.0 - k)
+    mon.arrived(30.0)
+    assert mon.stuck(30.0, ["waiting"]) == ["waiting"]
+    assert not mon.deadlocked(30.0, ["waiting"]) and not mon.deadlocked(39.9, ["waiting"])
+    assert mon.deadlocked(40.0, ["waiting"])
