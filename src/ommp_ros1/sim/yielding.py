@@ -17,7 +17,8 @@ paper's Discussion admits). The rule, applied by the fleet every solve period:
    ahead (or within ``BLOCK_M`` of it) and heading back along that path
    towards the leader: a head-on robot obstructs, one driving the same way or
    crossing does not (it moves off by itself). A refuge is the nearest place,
-   reachable without passing the leader, that is clear of the leader's whole
+   reachable without driving through the leader or any other robot (where it
+   stands, or the refuge it waits at), that is clear of the leader's whole
    remaining path and of the other refuges by two radii plus a margin
    (preferably clear of every other robot's path too, else of the
    higher-ranked ones' paths). The obstructor
@@ -229,8 +230,11 @@ class Yielding:
     def _refuge(self, robot, leader) -> Optional[tuple]:
         """(global path, refuge xy) of the nearest refuge ``robot`` can reach, or None (module doc, 2)."""
         fleet = self.fleet
-        parked = [r.xy for r in fleet.robots if r.arrived_at is not None and r is not robot]
-        walls = [leader.xy] + parked  # cannot be driven through
+        # Nobody is driven through: not the leader, not the robots parked, not the others where
+        # they stand, nor where those giving way will wait (single_lane seed 3 sent r3 round its
+        # leader r1 through the bay where r0 waited, then r0 east past both in the 1 m lane).
+        others = [r.xy for r in fleet.robots if r is not robot and r is not leader]
+        walls = [leader.xy] + others + [w.refuge for r, w in self.giving_way.items() if r != robot.id]
         free = self.free.copy()
         # the discs the global planner closes, grown by half a coarse cell's diagonal (the
         # coarse grid is optimistic: a cell is free if any of its fine cells is)
@@ -244,10 +248,9 @@ class Yielding:
         dist = dijkstra(graph, indices=start, directed=False, limit=SEARCH_M)
         node = index[self.cells[:, 0], self.cells[:, 1]]
         reach = np.where(node >= 0, dist[np.maximum(node, 0)], np.inf)
-        others = [w.refuge for r, w in self.giving_way.items() if r != robot.id]
         goals = [(r.spec.goal.x, r.spec.goal.y) for r in fleet.robots if r is not robot]
         ok = self.strict[self.cells[:, 0], self.cells[:, 1]] & ~self._within(
-            [self._remaining(leader)] + walls + others + goals, self.clear_m)
+            [self._remaining(leader)] + walls + goals, self.clear_m)
         # Preferably off everybody's way (a refuge in a corridor another robot needs is
         # a new obstruction: junction seed 0 sent three robots into one 1.2 m arm), else
         # off the higher-ranked robots' ways, else off the leader's alone.

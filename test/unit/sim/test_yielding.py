@@ -230,3 +230,22 @@ def test_refuges_keep_off_every_robots_way_when_they_can():
         for other in fleet.robots:
             if other is not robot:
                 assert np.min(np.hypot(*(fleet.policy._remaining(other) - xy).T)) >= CLEAR, (robot.id, other.id)
+
+
+def test_a_refuge_is_not_reached_through_another_robot():
+    """Single_lane seed 3 at t = 11.95 s: r3 (westbound) stood behind r0, which had just been
+    sent to the bay, with the leader r1 at the bay's eastern end. r3's refuge west of both was
+    reached through r0 in the 1 m lane, and the three stood there for good."""
+    from ommp_ros1.sim.yielding import GiveWay
+    fleet = _lane()
+    leader = _place(fleet, "r1", 12.99, 4.25, -2.77)
+    r0 = _place(fleet, "r0", 13.37, 3.59, 0.49)
+    r3 = _place(fleet, "r3", 14.12, 3.51, -2.1)
+    _place(fleet, "r2", 4.9, 3.4, WEST)  # far down the lane, westbound
+    r0.follow(fleet.global_planner.plan("r0", r0.xy, (11.9, 4.7)))
+    fleet.policy.giving_way["r0"] = GiveWay("r3", (11.9, 4.7), 11.8, 13.2)
+    path, xy = fleet.policy._refuge(r3, leader)
+    for where in (leader.xy, r0.xy, (11.9, 4.7)):
+        assert np.min(np.hypot(*(path.xy - where).T)) >= 2 * 0.35, where
+    assert xy[0] > r0.xy[0]  # it backs off east
+
