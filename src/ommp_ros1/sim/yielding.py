@@ -16,12 +16,13 @@ paper's Discussion admits). The rule, applied by the fleet every solve period:
    it is sent to a *refuge*. Obstructing means standing on the leader's path
    ahead (or within ``BLOCK_M`` of it) and heading back along that path
    towards the leader: a head-on robot obstructs, one driving the same way or
-   crossing does not (it moves off by itself). A refuge is the nearest place,
-   reachable without driving through the leader or any other robot (where it
-   stands, or the refuge it waits at), that is clear of the leader's whole
-   remaining path and of the other refuges by two radii plus a margin
-   (preferably clear of every other robot's path too, else of the
-   higher-ranked ones' paths). The obstructor
+   crossing does not (it moves off by itself), and one waiting at a refuge on
+   the leader's way does, whatever its heading (it does not move off by
+   itself). A refuge is the nearest place, reachable without driving through
+   the leader or any other robot (where it stands, or the refuge it waits at),
+   that is clear of the leader's whole remaining path and of the other
+   refuges by two radii plus a margin (preferably clear of every other
+   robot's path too, else of the higher-ranked ones' paths). The obstructor
    drives there on a global path that avoids the leader's disc, and waits.
    The robots farthest from the leader choose first, so a queue backs off in
    order. A robot that gives way to one leader is handed to a higher-ranked
@@ -160,7 +161,9 @@ class Yielding:
                 continue  # already giving way to this leader or a higher one
             gap, foot = tree.query(robot.xy)
             near = math.hypot(*(robot.xy - leader.xy)) < BLOCK_M
-            if (gap <= self.clear_m or near) and self._heads_back(robot, ahead[:foot + 1]):
+            # one waiting at a refuge on the way does not move off by itself, whatever its heading
+            waits = way is not None and gap <= self.clear_m
+            if waits or ((gap <= self.clear_m or near) and self._heads_back(robot, ahead[:foot + 1])):
                 out.append(robot)
         return sorted(out, key=lambda r: (-math.hypot(*(r.xy - leader.xy)), r.id))
 

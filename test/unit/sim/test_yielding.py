@@ -249,3 +249,18 @@ def test_a_refuge_is_not_reached_through_another_robot():
         assert np.min(np.hypot(*(path.xy - where).T)) >= 2 * 0.35, where
     assert xy[0] > r0.xy[0]  # it backs off east
 
+
+def test_a_robot_waiting_on_a_higher_leaders_way_obstructs_it_whatever_its_heading():
+    """Single_lane seed 4: r2 waited at the bay's western end for r0 while r3, ranked above
+    both, came west through the bay; heading r3's way, r2 did not count as in its way, and
+    waited there for good."""
+    from ommp_ros1.sim.yielding import GiveWay
+    fleet = _lane()
+    leader = _place(fleet, "r1", 8.0, 3.5, EAST)
+    r2 = _place(fleet, "r2", 10.0, 3.5, EAST)
+    r2.follow(fleet.global_planner.plan("r2", r2.xy, (10.8, 3.5)))  # the last of its way to a refuge
+    _place(fleet, "r3", 21.5, 0.8, WEST)
+    _place(fleet, "r0", 3.5, 5.5, EAST)
+    assert fleet.policy.obstructors(leader) == []  # driving its way, r2 would move off by itself
+    fleet.policy.giving_way["r2"] = GiveWay("r3", (10.8, 3.5), 0.0, 9.0)
+    assert fleet.policy.obstructors(leader) == [r2]  # waiting there, it would not
