@@ -357,7 +357,10 @@ class Fleet:
         inbox = self._history[-1] if self._history else {}
         for rid, why in sorted(self._pending.items()):
             robot = self.by_id[rid]
-            if robot.active:
+            # a robot giving way drives the yielding rule's path to its refuge, not to its goal (a
+            # request from before it was sent took single_lane seed 0's r0 back into its leader's way)
+            giving_way = self.policy is not None and rid in self.policy.giving_way
+            if robot.active and not giving_way:
                 self._replan(robot, why, inbox)
         self._pending.clear()
 

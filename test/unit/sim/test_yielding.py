@@ -264,3 +264,18 @@ def test_a_robot_waiting_on_a_higher_leaders_way_obstructs_it_whatever_its_headi
     assert fleet.policy.obstructors(leader) == []  # driving its way, r2 would move off by itself
     fleet.policy.giving_way["r2"] = GiveWay("r3", (10.8, 3.5), 0.0, 9.0)
     assert fleet.policy.obstructors(leader) == [r2]  # waiting there, it would not
+
+
+def test_a_robot_giving_way_is_not_replanned_to_its_goal(lane, monkeypatch):
+    """Single_lane seed 0: a replan r0 had asked for before it was sent to a refuge was answered
+    with a path to its goal, back into its leader's way, where both stood for good."""
+    r0 = lane.by_id["r0"]
+    _stall_all(lane)
+    lane.policy.step(5.0)
+    refuge = lane.policy.giving_way["r0"].refuge
+    asked = []
+    monkeypatch.setattr(lane, "_replan", lambda robot, why, inbox: asked.append(robot.id))
+    lane._pending.update({"r0": "common set", "r2": "common set"})
+    lane._answer_replans()
+    assert asked == ["r2"] and not lane._pending  # r2, not giving way, is still answered
+    assert np.allclose(r0.reference.end, refuge)
