@@ -18,7 +18,8 @@ paper's Discussion admits). The rule, applied by the fleet every solve period:
    towards the leader: a head-on robot obstructs, one driving the same way or
    crossing does not (it moves off by itself), and one waiting at a refuge on
    the leader's way does, whatever its heading (it does not move off by
-   itself). A refuge is the nearest place, reachable without driving through
+   itself). Once the leader has made no progress for twice ``yield_after_s``,
+   whoever stands on its way obstructs it, whatever its heading. A refuge is the nearest place, reachable without driving through
    the leader or any other robot (where it stands, or the refuge it waits at),
    that is clear of the leader's whole remaining path and of the other
    refuges by two radii plus a margin (preferably clear of every other
@@ -152,8 +153,12 @@ class Yielding:
         """The lower-ranked robots in ``leader``'s way (module doc, 2), farthest from it first."""
         ahead = self._remaining(leader)
         tree = cKDTree(ahead)
+        fleet = self.fleet
+        # stalled twice the time: whoever stands on its way, crossing or not (junction seed 0: two
+        # robots crossing each other's way in the 1.2 m crossing stood there for good)
+        long_stalled = fleet.stall.idle_s(fleet.now, leader.id) >= 2 * fleet.config.yield_after_s
         out = []
-        for robot in self.fleet.robots:
+        for robot in fleet.robots:
             if robot is leader or not robot.active or self.rank(robot.id) < self.rank(leader.id):
                 continue
             way = self.giving_way.get(robot.id)
@@ -162,8 +167,8 @@ class Yielding:
             gap, foot = tree.query(robot.xy)
             near = math.hypot(*(robot.xy - leader.xy)) < BLOCK_M
             # one waiting at a refuge on the way does not move off by itself, whatever its heading
-            waits = way is not None and gap <= self.clear_m
-            if waits or ((gap <= self.clear_m or near) and self._heads_back(robot, ahead[:foot + 1])):
+            stays = gap <= self.clear_m and (way is not None or long_stalled)
+            if stays or ((gap <= self.clear_m or near) and self._heads_back(robot, ahead[:foot + 1])):
                 out.append(robot)
         return sorted(out, key=lambda r: (-math.hypot(*(r.xy - leader.xy)), r.id))
 

@@ -279,3 +279,19 @@ def test_a_robot_giving_way_is_not_replanned_to_its_goal(lane, monkeypatch):
     lane._answer_replans()
     assert asked == ["r2"] and not lane._pending  # r2, not giving way, is still answered
     assert np.allclose(r0.reference.end, refuge)
+
+
+def test_a_leader_stalled_twice_the_time_has_whoever_stands_on_its_way_obstruct_it():
+    """Junction seed 0: r1 and r3 crossed each other's way in the 1.2 m crossing, neither
+    heading back along the other's path, and stood there for good."""
+    fleet = _lane()
+    r1 = _place(fleet, "r1", 8.0, 3.5, EAST)
+    r0 = _place(fleet, "r0", 10.0, 3.5, EAST)  # on r1's way, driving the same way
+    _place(fleet, "r2", 21.5, 0.8, WEST)
+    _place(fleet, "r3", 2.5, 5.0, WEST)  # in the western room, near its goal
+    _stall_all(fleet, now=0.0)
+    wait = fleet.config.yield_after_s
+    fleet.now = 2 * wait - 0.05
+    assert fleet.policy.obstructors(r1) == []  # it may still move off by itself
+    fleet.now = 2 * wait
+    assert fleet.policy.obstructors(r1) == [r0]
