@@ -32,8 +32,8 @@ def test_stuck_robot_stops_the_run_long_before_max_time(a_never_moves):
     result = Fleet(open_pair(), SimConfig(stall_time_s=3.0, max_time_s=60.0)).run()
     assert result.stop_reason == "deadlock"
     b = next(r for r in result.robots if r.id == "b")
-    assert b.arrived_at is not None  # b went on; the run stopped once only a was left, stuck
-    assert result.end_time_s == pytest.approx(max(3.0, b.arrived_at), abs=0.1)
+    assert b.arrived_at is not None  # b went on; the run stopped the stall time after it arrived,
+    assert result.end_time_s == pytest.approx(b.arrived_at + 3.0, abs=0.1)  # the last progress
     (stuck,) = result.deadlock["robots"]
     assert stuck["id"] == "a" and (stuck["x"], stuck["y"]) == (1.0, 1.0)  # where it stands
     assert stuck["idle_s"] >= 3.0
