@@ -27,7 +27,8 @@ paper's Discussion admits). The rule, applied by the fleet every solve period:
    drives there on a global path that avoids the leader's disc, and waits.
    The robots farthest from the leader choose first, so a queue backs off in
    order. A robot that gives way to one leader is handed to a higher-ranked
-   leader it obstructs.
+   leader it obstructs. While it gives way, the fleet answers none of its
+   replan requests (Algorithm 3 would send it back to its goal).
 3. **Lock until passed.** While a robot gives way, the order of the pair is
    fixed (the leader first) in both local planners. It returns to its goal
    only once the leader has gone past its refuge and on (the leader is nearer
