@@ -277,8 +277,9 @@ class WheelCommandSource:
     def _advance(self, plan: LocalPlan, tau: float, k: float, dt: float,
                  max_step_s: float = _WARP_STEP_S) -> Tuple[float, float]:
         """(tau, k) ``dt`` [s] later. Along the plan, k moves towards cap / |plan speed| (at most
-        1; 0 where the plan reverses) such that the wheel speeds change at most at the acceleration limit, and tau runs at
-        k; past its end k stays and tau runs in real time (``_warp_speeds``)."""
+        1; 0 where the plan reverses) such that the wheel speeds change at most at the
+        acceleration limit, and tau runs at k; past its end k stays and tau runs in real time
+        (``_warp_speeds``)."""
         cap, accel = self.config.overload.speed_mps, self.config.limits.wheel_accel_mps2
         n = max(1, int(math.ceil(dt / max_step_s)))
         h = dt / n

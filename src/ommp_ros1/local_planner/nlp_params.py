@@ -32,8 +32,9 @@ class NlpParams:
         self._planes = ca.SX.sym("planes", 3 * s * (n + 1))
         self._stop_xy = ca.SX.sym("stop_xy", 2 * k)
         self.room0 = ca.SX.sym("room0", k)
-        self.vector = ca.vertcat(self.q0, self.goal, self.stop, self.goal_line, self.path_scale, self._ref, self._normal, self._obs, self.d0,
-                                 self.omega, self.b_prev, self.decay, self._planes, self._stop_xy, self.room0)
+        self.vector = ca.vertcat(self.q0, self.goal, self.stop, self.goal_line, self.path_scale, self._ref,
+                                 self._normal, self._obs, self.d0, self.omega, self.b_prev, self.decay,
+                                 self._planes, self._stop_xy, self.room0)
 
     def ref(self, k: int) -> ca.SX:
         return self._ref[2 * (k - 1): 2 * k]
@@ -53,5 +54,6 @@ class NlpParams:
         return self._planes[j: j + 3]
 
     def pack(self, d: "NlpInput") -> np.ndarray:
-        return np.concatenate([d.q0, d.goal, [d.stop], d.goal_line, [d.path_scale], np.ravel(d.ref), np.ravel(d.normal), np.ravel(d.obs),
-                               d.d0, d.omega, d.b_prev, d.decay, np.ravel(d.planes), np.ravel(d.stop_xy), d.room0]).astype(float)
+        return np.concatenate([d.q0, d.goal, [d.stop], d.goal_line, [d.path_scale], np.ravel(d.ref),
+                               np.ravel(d.normal), np.ravel(d.obs), d.d0, d.omega, d.b_prev, d.decay,
+                               np.ravel(d.planes), np.ravel(d.stop_xy), d.room0]).astype(float)

@@ -19,11 +19,12 @@ paper's Discussion admits). The rule, applied by the fleet every solve period:
    crossing does not (it moves off by itself), and one waiting at a refuge on
    the leader's way does, whatever its heading (it does not move off by
    itself). Once the leader has made no progress for twice ``yield_after_s``,
-   whoever stands on its way obstructs it, whatever its heading. A refuge is the nearest place, reachable without driving through
-   the leader or any other robot (where it stands, or the refuge it waits at),
-   that is clear of the leader's whole remaining path and of the other
-   refuges by two radii plus a margin (preferably clear of every other
-   robot's path too, else of the higher-ranked ones' paths). The obstructor
+   whoever stands on its way obstructs it, whatever its heading. A refuge is
+   the nearest place, reachable without driving through the leader or any
+   other robot (where it stands, or the refuge it waits at), that is clear of
+   the leader's whole remaining path and of the other refuges by two radii
+   plus a margin (preferably clear of every other robot's path too, else of
+   the higher-ranked ones' paths). The obstructor
    drives there on a global path that avoids the leader's disc, and waits.
    The robots farthest from the leader choose first, so a queue backs off in
    order. A robot that gives way to one leader is handed to a higher-ranked
@@ -167,7 +168,8 @@ class Yielding:
                 continue  # already giving way to this leader or a higher one
             gap, foot = tree.query(robot.xy)
             near = math.hypot(*(robot.xy - leader.xy)) < BLOCK_M
-            # one waiting at a refuge on the way does not move off by itself, whatever its heading
+            # on the way and not moving off by itself, whatever its heading: waiting at a refuge,
+            # or in the way of a leader stalled that long
             stays = gap <= self.clear_m and (way is not None or long_stalled)
             if stays or ((gap <= self.clear_m or near) and self._heads_back(robot, ahead[:foot + 1])):
                 out.append(robot)
