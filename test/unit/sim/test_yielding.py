@@ -14,6 +14,7 @@ from ommp_ros1.local_planner import braking_plan
 from ommp_ros1.scenario import load_named
 from ommp_ros1.sim.config import SimConfig
 from ommp_ros1.sim.fleet import Fleet
+from ommp_ros1.sim.yielding import GiveWay
 
 from .simhelpers import lane_swap
 
@@ -184,7 +185,6 @@ def test_a_vain_refuge_search_waits_before_it_is_tried_again(monkeypatch):
 
 
 def test_a_refuge_behind_the_leader_is_left_only_once_the_leader_moved_on(lane):
-    from ommp_ros1.sim.yielding import GiveWay
     r2 = lane.by_id["r2"]
     policy, progress = lane.policy, lane.progress
     refuge = (13.0, 4.7)  # in the bay, east of r2, which drives west: r2 is past it already
@@ -236,7 +236,6 @@ def test_a_refuge_is_not_reached_through_another_robot():
     """Single_lane seed 3 at t = 11.95 s: r3 (westbound) stood behind r0, which had just been
     sent to the bay, with the leader r1 at the bay's eastern end. r3's refuge west of both was
     reached through r0 in the 1 m lane, and the three stood there for good."""
-    from ommp_ros1.sim.yielding import GiveWay
     fleet = _lane()
     leader = _place(fleet, "r1", 12.99, 4.25, -2.77)
     r0 = _place(fleet, "r0", 13.37, 3.59, 0.49)
@@ -254,7 +253,6 @@ def test_a_robot_waiting_on_a_higher_leaders_way_obstructs_it_whatever_its_headi
     """Single_lane seed 4: r2 waited at the bay's western end for r0 while r3, ranked above
     both, came west through the bay; heading r3's way, r2 did not count as in its way, and
     waited there for good."""
-    from ommp_ros1.sim.yielding import GiveWay
     fleet = _lane()
     leader = _place(fleet, "r1", 8.0, 3.5, EAST)
     r2 = _place(fleet, "r2", 10.0, 3.5, EAST)
