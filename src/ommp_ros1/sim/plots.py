@@ -5,8 +5,8 @@ planning": every robot's driven path on the map, coloured by robot),
 ``speeds.png`` (its Fig. "completeness": each robot's speed over time),
 ``separation.png`` (the smallest pairwise centre distance over time against
 2 x radius), ``solve_times.png`` (histogram of the local solves) and
-``animation.gif`` (matplotlib's PillowWriter, at most ``MAX_FRAMES`` frames so
-it stays small). Drawing reuses ``ommp_ros1.plotting``.
+``animation.gif`` (Pillow, at most ``MAX_FRAMES`` frames so it stays small).
+Drawing reuses ``ommp_ros1.plotting``.
 """
 from __future__ import annotations
 
@@ -20,6 +20,7 @@ from ..plotting import draw_robots, map_axes, plt, robot_colours, save
 
 MAX_FRAMES = 120  # frames of the animation (its size grows with them)
 GIF_FPS = 10
+GIF_DPI = 60
 
 
 def write_all(result, out_dir: str | Path) -> List[Path]:
@@ -101,29 +102,47 @@ def solve_times(result, out: Path) -> Path:
 
 
 def animation(result, out: Path) -> Path:
-    """A GIF of the robots' discs moving over the map."""
-    from matplotlib.animation import FuncAnimation, PillowWriter
+    """A GIF of the robots' discs moving over the map.
+
+    The map, axes and goals are drawn once and each frame only restores that
+    background and draws the discs and the title on it: redrawing the whole
+    figure per frame (matplotlib's ``FuncAnimation.save``) laid out every tick
+    label again and took 17 of a 16-robot run's 57 s.
+    """
+    from PIL import Image
 
     fig, ax = map_axes(result.scenario.map, _title(result, "t = 0.0 s"), width_in=6.0)
+    fig.set_dpi(GIF_DPI)
     colours = robot_colours(len(result.robots))
     r = result.scenario.robot_radius
     for robot, colour in zip(result.robots, colours):
         ax.plot(robot.spec.goal.x, robot.spec.goal.y, marker="x", color=colour, ms=5)
-    discs = [ax.add_patch(plt.Circle(result.samples[0, i, :2], r, color=c, alpha=0.85))
+    discs = [ax.add_patch(plt.Circle(result.samples[0, i, :2], r, color=c, alpha=0.85, animated=True))
              for i, c in enumerate(colours)]
-    step = max(1, int(math.ceil(len(result.sample_times) / MAX_FRAMES)))
-    frames = list(range(0, len(result.sample_times), step))
-    if frames[-1] != len(result.sample_times) - 1:
-        frames.append(len(result.sample_times) - 1)
-
-    def draw(k: int):
+    title = ax.title
+    title.set_animated(True)
+    canvas = fig.canvas
+    canvas.draw()
+    background = canvas.copy_from_bbox(fig.bbox)
+    images = []
+    for k in _frames(len(result.sample_times)):
+        canvas.restore_region(background)
         for i, disc in enumerate(discs):
             disc.center = (float(result.samples[k, i, 0]), float(result.samples[k, i, 1]))
-        ax.set_title(_title(result, f"t = {result.sample_times[k]:.1f} s"))
-        return discs
-
-    anim = FuncAnimation(fig, draw, frames=frames, blit=False)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    anim.save(str(out), writer=PillowWriter(fps=GIF_FPS), dpi=60)
+            ax.draw_artist(disc)
+        title.set_text(_title(result, f"t = {result.sample_times[k]:.1f} s"))
+        ax.draw_artist(title)
+        images.append(Image.fromarray(np.asarray(canvas.buffer_rgba())).convert("RGB"))
     plt.close(fig)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    images[0].save(out, save_all=True, append_images=images[1:], duration=int(1000 / GIF_FPS), loop=0)
     return out
+
+
+def _frames(samples: int) -> List[int]:
+    """At most about ``MAX_FRAMES`` sample indices, evenly spaced, the last sample always included."""
+    step = max(1, int(math.ceil(samples / MAX_FRAMES)))
+    frames = list(range(0, samples, step))
+    if frames[-1] != samples - 1:
+        frames.append(samples - 1)
+    return frames
