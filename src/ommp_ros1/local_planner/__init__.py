@@ -18,10 +18,10 @@ from .plan import BRAKING, EVADING, FALLBACK, OVERDUE, SOLVED, LocalPlan
 from .planner import LocalPlanner
 from .priority import TrajectoryObstacle, outranks, planning_order
 from .reference import ReferencePath
-from .trigger import ReplanTrigger, prefer_new_path
+from .trigger import ReplanTrigger, avoid_points
 
 __all__ = [
     "BRAKING", "EVADING", "FALLBACK", "OVERDUE", "SOLVED", "LocalPlan", "LocalPlanner", "LocalPlannerConfig",
     "ReferencePath", "ReplanTrigger", "TrajectoryObstacle", "WheelCommandSource", "solve_state",
-    "braking_plan", "fallback_plan", "outranks", "planning_order", "prefer_new_path",
+    "braking_plan", "fallback_plan", "outranks", "planning_order", "avoid_points",
 ]

@@ -7,8 +7,9 @@ The flag rises when either
 * the robot has made no progress (its remaining path length has not dropped
   by ``progress_min_m``) for ``stall_time_s``.
 It falls again once a new path has been accepted or rejected
-(:meth:`ReplanTrigger.reset`). :func:`prefer_new_path` is the travel-time
-comparison that decides which path to follow.
+(:meth:`ReplanTrigger.reset`). :func:`avoid_points` is what the robot then asks
+the global planner to avoid; the travel-time comparison that decides which path
+to follow is ``global_planner.replanning.choose_path``.
 """
 from __future__ import annotations
 
@@ -103,17 +104,22 @@ class ReplanTrigger:
         return self.raised
 
 
-def prefer_new_path(passed_m: float, elapsed_s: float, new_length_m: float, remaining_m: float,
-                    planned_m: float, planned_time_s: float) -> bool:
-    """Algorithm 3's choice: True if the new path is expected to be faster.
+def avoid_points(here_xy, higher: Iterable, radius_m: float) -> Optional[np.ndarray]:
+    """(k, 2) points [m] of the regions a replan request asks Algorithm 3 to avoid, or None.
 
-    With the mean speed so far v = passed / elapsed, T_new = new_length / v and
-    T_old = planned_time + (remaining - planned) / v, where ``planned_m`` is the
-    distance the current local plan covers in ``planned_time_s`` (the time it
-    would spend waiting is in there). A robot that has not moved yet compares
-    lengths.
+    ``higher`` holds the neighbours that outrank the robot (``TrajectoryObstacle``s: ``xy``,
+    the trajectory they published, and ``path_xy``, the part of their global path over the
+    horizon or None); those whose trajectory never comes within ``radius_m`` of ``here_xy``
+    are left out. Lower robots are not avoided, as in the paper: they get out of the way.
+    Over 32 seeded runs (nineteenth session) avoiding every neighbour made random-8's
+    median makespan 2.42 x its bound instead of 1.32 x. The simulator and the local
+    planner node both ask with this, so a replan over ROS avoids what the simulator's do.
     """
-    if passed_m <= 0.0 or elapsed_s <= 0.0:
-        return new_length_m < remaining_m
-    v = passed_m / elapsed_s
-    return new_length_m / v < planned_time_s + max(remaining_m - planned_m, 0.0) / v
+    here = np.asarray(here_xy, dtype=float)
+    parts = []
+    for o in higher:
+        if float(np.min(np.hypot(*(o.xy - here).T))) <= radius_m:
+            parts.append(o.xy)
+            if o.path_xy is not None:
+                parts.append(o.path_xy)
+    return np.concatenate(parts) if parts else None

@@ -54,7 +54,8 @@ from ommp_ros1.msg import (LocalTrajectory, MovingObstacleArray, NeighbourSet, R
 
 from ..config import from_dict
 from ..errors import OmmpError
-from ..local_planner import LocalPlanner, LocalPlannerConfig, WheelCommandSource, solve_state
+from ..local_planner import (LocalPlanner, LocalPlannerConfig, WheelCommandSource, avoid_points, outranks,
+                             solve_state)
 from . import logbridge
 from .conversions import msg_to_grid
 from .local_planner_conv import (moving_obstacles, names, neighbour_obstacle, odom_to_state, path_ahead,
@@ -307,7 +308,7 @@ class LocalPlannerNode:
         self.publish_state(state, plan.weight, plan.replan, self.status_of(plan, state, reference), plan.reason)
         if plan.replan and path is not None and self._may_ask(path.revision, now):
             self.replan_sent = (path.revision, now)
-            self.request_replan(state, [o.id for o in others])
+            self.request_replan(state, plan.weight, others)
 
     def _may_ask(self, revision: int, now: float) -> bool:
         """A new path is asked for once per path revision, then again every ~replan_cooldown s.
@@ -440,19 +441,24 @@ class LocalPlannerNode:
                              status=last.status, message=last.message)
             self._send_state(msg, state)
 
-    def request_replan(self, state, blocking) -> None:
-        # avoid_radius 0: the global planner's replan.region_radius_m, the radius the simulator's
-        # replans use, so what `bench sim` measured is what the fleet does (this node asked for
-        # d0 = 0.75 m against the simulator's 0.7 m until the eighth session).
-        msg = ReplanRequest(robot_id=self.robot_id, blocking_robots=list(blocking), avoid_radius=0.0,
+    def request_replan(self, state, weight: float, others) -> None:
+        """Ask the global planner for a new path round the regions of the neighbours that
+        outrank this robot (``avoid_points``, as the simulator asks).
+
+        avoid_radius 0: the global planner's replan.region_radius_m, the radius the simulator's
+        replans use (this node asked for d0 = 0.75 m against the simulator's 0.7 m until the
+        eighth session, and for every neighbour's trajectory, lower ones too, until the
+        nineteenth: the simulator avoids the higher ones only, trajectories and paths ahead).
+        """
+        tie = self.config.barrier.priority_hysteresis_m
+        higher = [o for o in others if outranks(o.id, o.weight, self.robot_id, weight, tie)]
+        avoid = avoid_points(state[:2], higher, self.config.barrier.radius_m)
+        msg = ReplanRequest(robot_id=self.robot_id, blocking_robots=[o.id for o in higher], avoid_radius=0.0,
                             max_pace=float(self.planner.trigger.max_pace_mps or 0.0))
         msg.header.stamp, msg.header.frame_id = rospy.Time.now(), self.frame_id
         msg.pose = Pose2DMsg(float(state[0]), float(state[1]), float(state[4]))
-        with self.lock:
-            for rid in blocking:
-                traj = self.trajectories.get(rid)
-                if traj is not None and traj.points:
-                    msg.avoid.extend(Point(p.x, p.y, 0.0) for p in traj.points)
+        if avoid is not None:
+            msg.avoid = [Point(float(x), float(y), 0.0) for x, y in avoid]
         self.pub_replan.publish(msg)
 
     def command(self) -> None:

@@ -45,7 +45,7 @@ import numpy as np
 from ..errors import OmmpError, PlannerError
 from ..global_planner import DistanceTable, GlobalPlanner, GlobalPlannerConfig, choose_path, optimised_time
 from ..local_planner import (SOLVED, LocalPlannerConfig, TrajectoryObstacle,
-                             WheelCommandSource, outranks)
+                             WheelCommandSource, avoid_points, outranks)
 from ..local_planner.config import without_time_limit
 from ..local_planner.lanes import Lanes
 from ..local_planner.static import StaticObstacles
@@ -370,17 +370,9 @@ class Fleet:
         # (the "common set" that raised the flag), so the search looks for another way.
         # A parked robot never moves again: a closed disc, as a blocker is over ROS (a penalised
         # region let the new path pass 0.5 m from it, where its local planner stood for good).
-        avoid, closed = [], []
-        for o in inbox.values():
-            if o.id == robot.id or not self._outranked_by(robot, o):
-                continue
-            if not self.by_id[o.id].active:
-                closed.append(o.xy[0])
-            elif float(np.min(np.hypot(*(o.xy - robot.xy).T))) <= self.table.radius:
-                avoid.append(o.xy)
-                if o.path_xy is not None:
-                    avoid.append(o.path_xy)
-        avoid_xy = np.concatenate(avoid) if avoid else None
+        higher = [o for o in inbox.values() if o.id != robot.id and self._outranked_by(robot, o)]
+        closed = [o.xy[0] for o in higher if not self.by_id[o.id].active]
+        avoid_xy = avoid_points(robot.xy, [o for o in higher if self.by_id[o.id].active], self.table.radius)
         goal, parked_m = robot.spec.goal, 2 * self.scenario.robot_radius + self.config.parked_margin_m
         try:
             new = self.global_planner.replan(robot.id, robot.xy, (goal.x, goal.y), avoid_xy,

@@ -1,10 +1,11 @@
-"""Replan trigger (Algorithm 2) and the path choice (Algorithm 3)."""
+"""Replan trigger (Algorithm 2) and the regions a replan request avoids (Algorithm 3)."""
 from __future__ import annotations
 
 import numpy as np
 
 from ommp_ros1.local_planner.config import TriggerConfig
-from ommp_ros1.local_planner.trigger import ReplanTrigger, _boxes_apart, _polyline_gap, prefer_new_path
+from ommp_ros1.local_planner.priority import TrajectoryObstacle
+from ommp_ros1.local_planner.trigger import ReplanTrigger, _boxes_apart, _polyline_gap, avoid_points
 
 LOCAL = np.column_stack([np.linspace(0, 3, 16), np.zeros(16)])
 
@@ -83,7 +84,15 @@ def test_progress_keeps_it_down():
     assert not any(trig.update(t, 10.0 - t, LOCAL, [], 0.65) for t in np.arange(0, 5, 0.05))
 
 
-def test_prefer_new_path_compares_travel_times():
-    # v = 1 m/s; old: 3 s planned for 1 m (waiting) + 9 m -> 12 s; new: 11 m -> 11 s.
-    assert prefer_new_path(10.0, 10.0, 11.0, 10.0, 1.0, 3.0)
-    assert not prefer_new_path(10.0, 10.0, 13.0, 10.0, 1.0, 3.0)
+def _neighbour(rid, x0, path=None):
+    xy = np.column_stack([np.linspace(x0, x0 + 1.0, 4), np.ones(4)])
+    return TrajectoryObstacle(rid, np.arange(4) * 0.5, xy, 0.35, weight=5.0, path_xy=path)
+
+
+def test_avoid_points_are_the_trajectories_and_paths_ahead_of_those_within_reach():
+    path = np.array([[2.0, 1.0], [3.0, 1.0]])
+    near, far = _neighbour("a", 1.0, path), _neighbour("b", 9.0)
+    points = avoid_points((0.0, 0.0), [near, far], radius_m=2.0)
+    assert np.array_equal(points, np.concatenate([near.xy, path]))
+    assert avoid_points((0.0, 0.0), [far], radius_m=2.0) is None
+    assert avoid_points((0.0, 0.0), [], radius_m=2.0) is None
