@@ -232,10 +232,11 @@ class OverloadConfig:
     speed_mps: float = 0.5  # wheel speed cap while overloaded (0 = off)
     stall_s: float = 0.1  # a solve longer than this (two periods) is a stall ...
     hold_s: float = 2.0  # ... and the cap holds this long after the last one [s]
+    blind_s: float = 1.5  # an overdue plan is followed slowed this long, then braked on its path [s]
 
     def validate(self) -> None:
-        if self.speed_mps < 0 or not (self.stall_s > 0 and self.hold_s > 0):
-            raise ValueError("overload: speed_mps >= 0, stall_s > 0 and hold_s > 0")
+        if self.speed_mps < 0 or not (self.stall_s > 0 and self.hold_s > 0 and self.blind_s > 0):
+            raise ValueError("overload: speed_mps >= 0, stall_s > 0, hold_s > 0 and blind_s > 0")
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,10 @@ together keeps its turning radius, so the path is the same), with k coming
 down at the acceleration limit. Where the plan reverses, k comes down to 0: the
 robot brakes on its path rather than back along a stale plan, blind to whoever
 moved behind it (an 8-robot demo on 2 cores had robots backing into each other
-so). A fallback arriving meanwhile (the previous
+so). After ``overload.blind_s`` (1.5 s) of this, k comes down to 0 too: the rest of a
+1.5 s plan at 2 m/s is 2.7 m, 5.4 s at 0.5 m/s, planned before a neighbour
+could turn towards the robot (two robots met head-on so in an 8-robot demo,
+0.51 m deep). A fallback arriving meanwhile (the previous
 plan's rest) does not restart the plan's clock; a solved plan or a stop does.
 :meth:`WheelCommandSource.overdue_plan` is what the robot will do meanwhile,
 to publish to its neighbours.
@@ -163,8 +166,8 @@ class WheelCommandSource:
         self._last: Optional[Tuple[float, float, float]] = None  # (t, v_r, v_l)
         ov = config.overload
         self._overdue_s = 1.0 / config.horizon.solve_hz + ov.stall_s if realtime and ov.speed_mps > 0 else math.inf
-        # (plan, t, tau, k) while that plan is overdue: one tuple, replaced whole, since
-        # set_plan runs in the solve thread and command in the command thread
+        # (plan, t, tau, k, blind time left [s]) while that plan is overdue: one tuple, replaced
+        # whole, since set_plan runs in the solve thread and command in the command thread
         self._warp: Optional[tuple] = None
         self._received: Optional[Tuple[LocalPlan, float]] = None  # the plan and when it came [s]
 
@@ -234,12 +237,12 @@ class WheelCommandSource:
         plan, warp = self.plan, self._warp
         if plan is None or warp is None or warp[0] is not plan or not self.overdue(now):
             return None
-        _, _, tau, k = warp
+        _, _, tau, k, left = warp
         times = _knots(now, self.config)
         speeds = np.empty((len(times), 2))
         speeds[0] = self._warp_speeds(plan, tau, k)
         for i in range(1, len(times)):
-            tau, k = self._advance(plan, tau, k, times[i] - times[i - 1], _FORECAST_STEP_S)
+            tau, k, left = self._advance(plan, tau, k, left, times[i] - times[i - 1], _FORECAST_STEP_S)
             speeds[i] = self._warp_speeds(plan, tau, k)
         q0 = np.array(state, dtype=float)
         q0[2:4] = speeds[0]
@@ -260,10 +263,10 @@ class WheelCommandSource:
         warp = self._warp
         if warp is None or warp[0] is not plan:  # it became overdue at t_in: on time until then
             t_in = self._since(plan) + self._overdue_s
-            warp = (plan, t_in, t_in, 1.0)
-        _, t_prev, tau, k = warp
-        tau, k = self._advance(plan, tau, k, max(t - t_prev, 0.0))
-        self._warp = (plan, t, tau, k)
+            warp = (plan, t_in, t_in, 1.0, self.config.overload.blind_s)
+        _, t_prev, tau, k, left = warp
+        tau, k, left = self._advance(plan, tau, k, left, max(t - t_prev, 0.0))
+        self._warp = (plan, t, tau, k, left)
         return self._warp_speeds(plan, tau, k)
 
     def _warp_speeds(self, plan: LocalPlan, tau: float, k: float) -> Tuple[float, float]:
@@ -274,26 +277,27 @@ class WheelCommandSource:
             return k * v_r, k * v_l
         return _braked(plan.wheel_speeds(plan.end_time), k, tau - plan.end_time, self.config.limits.wheel_accel_mps2)
 
-    def _advance(self, plan: LocalPlan, tau: float, k: float, dt: float,
-                 max_step_s: float = _WARP_STEP_S) -> Tuple[float, float]:
-        """(tau, k) ``dt`` [s] later. Along the plan, k moves towards cap / |plan speed| (at most
-        1; 0 where the plan reverses) such that the wheel speeds change at most at the
-        acceleration limit, and tau runs at k; past its end k stays and tau runs in real time
-        (``_warp_speeds``)."""
+    def _advance(self, plan: LocalPlan, tau: float, k: float, left: float, dt: float,
+                 max_step_s: float = _WARP_STEP_S) -> Tuple[float, float, float]:
+        """(tau, k, left) ``dt`` [s] later. Along the plan, k moves towards cap / |plan speed| (at
+        most 1; 0 where the plan reverses or once the blind time ``left`` [s] is used up) such
+        that the wheel speeds change at most at the acceleration limit, and tau runs at k; past
+        its end k stays and tau runs in real time (``_warp_speeds``)."""
         cap, accel = self.config.overload.speed_mps, self.config.limits.wheel_accel_mps2
         n = max(1, int(math.ceil(dt / max_step_s)))
         h = dt / n
         for _ in range(n):
+            left -= h
             if tau > plan.end_time:
                 tau += h
                 continue
             v_r, v_l = plan.wheel_speeds(tau)
             v = max(abs(v_r), abs(v_l))
             # Backing along a stale plan is blind: brake there instead (a fresh plan may reverse).
-            target = 0.0 if v_r + v_l < 0.0 else (cap / v if v > cap else 1.0)
+            target = 0.0 if v_r + v_l < 0.0 or left <= 0.0 else (cap / v if v > cap else 1.0)
             step = accel * h / max(v, cap)
             k += min(max(target - k, -step), step)
             tau += k * h
             if tau > plan.end_time:  # the rest of the step is braking, in real time
                 tau = plan.end_time + (tau - plan.end_time) / k
-        return tau, k
+        return tau, k, left

@@ -76,6 +76,36 @@ def test_an_overdue_plan_is_not_followed_backwards(realtime, config):
     assert np.all(forecast.states[:, 2:4] == pytest.approx(0.0, abs=1e-9))  # what it says it does
 
 
+def test_after_the_blind_time_an_overdue_plan_is_braked_on_its_path(realtime, config):
+    plan = _curve(config)
+    realtime.set_plan(plan)
+    overdue_at = 0.05 + config.overload.stall_s
+    brake_at = overdue_at + config.overload.blind_s
+    ts, cmds, states = _drive(realtime, plan.states[0], 0.0, brake_at + 0.6, config)
+    assert np.max(cmds[(ts > overdue_at + 1.05) & (ts < brake_at - 0.01)]) == pytest.approx(0.5, abs=1e-6)
+    assert np.max(np.abs(np.diff(cmds, axis=0))) / DT <= config.limits.wheel_accel_mps2 + 1e-6
+    stopped = ts > brake_at + 0.5 / config.limits.wheel_accel_mps2 + 0.02  # 0.5 m/s braked at 1.5 m/s^2
+    assert np.all(cmds[stopped] == pytest.approx(0.0, abs=1e-9))
+    moving = np.any(cmds != 0.0, axis=1)
+    np.testing.assert_allclose(cmds[moving, 1] / cmds[moving, 0], 0.8)  # braking on the same turn
+    assert _off_path(states, plan, config) < 1e-3
+    # the plan (1.5 s at 2 m/s) had 2.7 m left when it became overdue; driven blind: about 1.6 m
+    assert np.hypot(*(states[-1, :2] - states[int(overdue_at / DT), :2])) < 1.7
+    forecast = realtime.overdue_plan(ts[-1], states[-1])
+    assert np.all(forecast.states[:, 2:4] == pytest.approx(0.0, abs=1e-9))
+
+
+def test_the_forecast_of_an_overdue_plan_brakes_when_the_blind_time_runs_out(realtime, config):
+    plan = _curve(config)
+    realtime.set_plan(plan)
+    _, _, states = _drive(realtime, plan.states[0], 0.0, 1.4, config)
+    forecast = realtime.overdue_plan(1.4, states[-1])
+    speed = np.abs(forecast.states[:, 2:4]).max(axis=1)
+    braking_from = 0.05 + config.overload.stall_s + config.overload.blind_s
+    assert speed[forecast.times < braking_from - 0.05].min() == pytest.approx(0.5, abs=1e-3)
+    assert speed[-1] < speed[0] and speed[-1] == pytest.approx(0.0, abs=1e-9)
+
+
 def test_without_a_wall_clock_the_plan_is_driven_as_planned(config):
     source = WheelCommandSource(config)  # the simulator's
     plan = _curve(config)

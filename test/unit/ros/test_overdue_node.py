@@ -60,5 +60,6 @@ def test_overdue_the_heartbeat_forecasts_the_slowed_plan_and_says_so(node, msgs)
     assert traj.status == msgs.LocalTrajectory.OVERDUE and traj.weight == 12.0
     assert traj.solve_time == 0.0 and traj.period == pytest.approx(0.05)
     speeds = [p.v_right for p in traj.points]
-    assert speeds[0] < 2.0 and speeds[-1] == pytest.approx(0.5)  # slowing to the cap
+    assert speeds[0] < 2.0 and any(v == pytest.approx(0.5) for v in speeds)  # slowing to the cap ...
+    assert speeds[-1] < 0.5  # ... and braking once it has been overdue for overload.blind_s
     assert state.status == msgs.RobotState.STOPPED and "overdue" in state.message
