@@ -52,7 +52,7 @@ say "$scenario with $robots robots ($ids); master $ROS_MASTER_URI; output $out"
 cores=$(nproc)
 if [ $((robots * 4)) -gt $((cores * 10)) ]; then
   say "note: $robots simulated robots need about $((robots * 4 / 10)) cores in real time, this machine has $cores;" \
-      "expect late solves and slow robots (on 2 cores, ROBOTS=2 met the 50 ms deadlines)"
+      "expect late solves and slow robots (on 2 cores, ROBOTS=2 keeps about 99 % of solves within 50 ms)"
 fi
 roslaunch -p "$port" ommp_ros1 fleet.launch scenario:="$scenario" robots:="$robots" \
   can_port:="$can_port" record:="$out/fleet.bag" rviz:="$gui" viz:="$viz" startup_timeout:=600 \
