@@ -354,6 +354,7 @@ def main() -> None:
     prefix = nice_prefix(int(rospy.get_param("~sim_nice", 10)) if extra.get("sim") else 0)
     if prefix:
         extra.setdefault("planner_prefix", prefix)
+    timeout_s = float(rospy.get_param("~startup_timeout_s", 60.0))
     namespace = rospy.get_namespace()
     ids = [r.id for r in robots]
     watch = FleetWatch(ids, namespace)
@@ -368,13 +369,14 @@ def main() -> None:
     parent = roslaunch.parent.ROSLaunchParent(uuid, [], roslaunch_strs=xml, process_listeners=[watch],
                                               show_summary=False, sigint_timeout=5.0, sigterm_timeout=2.0)
     subs = _watch_states(watch, ids)
+    diag = rospy.Publisher("/diagnostics", DiagnosticArray, queue_size=5)
     loading = io.StringIO()
     with contextlib.redirect_stdout(loading):  # the loader prints every parameter it adds
         parent.start(auto_terminate=False)
     _check_started(parent, watch)
     rospy.loginfo("fleet_spawner: started %d robots (%s) in %s from %s", len(ids), ", ".join(ids),
                   namespace, launch_file)
-    _supervise(parent, watch, ids, float(rospy.get_param("~startup_timeout_s", 60.0)))
+    _supervise(parent, watch, ids, timeout_s, diag)
     parent.shutdown()
     rospy.signal_shutdown("fleet stopped")
     del subs
@@ -383,11 +385,10 @@ def main() -> None:
 def _launch_xml(robots, radius: float, namespace: str, launch_file: str, extra: dict, prefix: str) -> List[str]:
     """The fleet's own nodes and, unless ``~spawn_robots`` is false (a lab host: each robot runs
     robot.launch on its own computer), one robot.launch per robot."""
+    spawn = rospy.get_param("~spawn_robots", True)
     xml = [robot_launch_xml(r, namespace, launch_file,
                             {"sim_channel": can_channel(namespace, r.id), "robot_radius": radius,
-                             **extra}) for r in robots]
-    if not rospy.get_param("~spawn_robots", True):
-        xml = []
+                             **extra}) for r in robots] if spawn else []
     return _fleet_nodes(robots, radius, namespace, extra, prefix) + xml
 
 
@@ -402,11 +403,10 @@ def _prepare_planners(extra: dict, launch_file: str, radius: float) -> None:
         rospy.logerr("fleet_spawner: cannot prepare the local planners (%s); each robot will try", err)
 
 
-def _supervise(parent, watch: "FleetWatch", ids: List[str], timeout_s: float) -> None:
-    """Publish the fleet's diagnostics every second and name each robot that did not come up
-    within ``timeout_s``, until roslaunch's process monitor has stopped the robots (it takes
-    over SIGINT/SIGTERM; when it is done its thread ends, and so does this loop)."""
-    diag = rospy.Publisher("/diagnostics", DiagnosticArray, queue_size=5)
+def _supervise(parent, watch: "FleetWatch", ids: List[str], timeout_s: float, diag) -> None:
+    """Publish the fleet's diagnostics on ``diag`` every second and name each robot that did not
+    come up within ``timeout_s``, until roslaunch's process monitor has stopped the robots (it
+    takes over SIGINT/SIGTERM; when it is done its thread ends, and so does this loop)."""
     start = rospy.get_time()
     reported = set()
     rate = rospy.Rate(1.0)
