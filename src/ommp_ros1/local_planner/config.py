@@ -235,8 +235,11 @@ class OverloadConfig:
     blind_s: float = 1.5  # an overdue plan is followed slowed this long, then braked on its path [s]
 
     def validate(self) -> None:
-        if self.speed_mps < 0 or not (self.stall_s > 0 and self.hold_s > 0 and self.blind_s > 0):
-            raise ValueError("overload: speed_mps >= 0, stall_s > 0, hold_s > 0 and blind_s > 0")
+        if not self.speed_mps >= 0:
+            raise ValueError(f"overload: speed_mps >= 0 required, got {self.speed_mps}")
+        for name in ("stall_s", "hold_s", "blind_s"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"overload: {name} > 0 required, got {getattr(self, name)}")
 
 
 @dataclass(frozen=True)

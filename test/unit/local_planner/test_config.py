@@ -34,6 +34,7 @@ def test_paper_values():
     ({"horizon": {"matching_points": 1}}, "matching_points"),
     ({"overload": {"hold_s": 0.0}}, "overload: .*hold_s > 0"),
     ({"overload": {"speed_mps": -1.0}}, "overload: speed_mps >= 0"),
+    ({"overload": {"blind_s": 0.0}}, "overload: .*blind_s > 0"),
     ({"overload": {"window_solves": 20}}, "local_planner.overload: unknown key"),
 ])
 def test_bad_values_are_rejected(data, match):
