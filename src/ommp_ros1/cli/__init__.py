@@ -43,7 +43,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         level=logging.DEBUG if args.verbose else logging.INFO,
         format="%(levelname)s %(name)s: %(message)s",
     )
-    if not args.verbose:  # its "Animation.save using PillowWriter" read like a step of ours
+    if not args.verbose:  # matplotlib's INFO lines (font cache, writers) read like steps of ours
         logging.getLogger("matplotlib").setLevel(logging.WARNING)
     try:
         return int(args.run(args) or 0)
