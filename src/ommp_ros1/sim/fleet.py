@@ -365,9 +365,7 @@ class Fleet:
         self._pending.clear()
 
     def _replan(self, robot: SimRobot, why: str, inbox: Dict[str, TrajectoryObstacle]) -> None:
-        # Algorithm 3's regions: where the higher-priority neighbours will be over the
-        # horizon (their trajectories) and the part of their global paths they publish
-        # (the "common set" that raised the flag), so the search looks for another way.
+        # Algorithm 3's regions round the higher-priority neighbours (``avoid_points``).
         # A parked robot never moves again: a closed disc, as a blocker is over ROS (a penalised
         # region let the new path pass 0.5 m from it, where its local planner stood for good).
         higher = [o for o in inbox.values() if o.id != robot.id and self._outranked_by(robot, o)]
