@@ -64,20 +64,15 @@ from dataclasses import dataclass
 from typing import Dict, FrozenSet, List, Optional, Sequence, Tuple
 
 import numpy as np
-from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
 from ..errors import PlannerError
-from .deadlock import _coarsen_any, _grid_graph
+from .refuge import RefugeFinder, remaining_way
 
 LOG = logging.getLogger(__name__)
 GUARD_M = 3.5  # two braking distances at 2 m/s (2 x 1.33 m) plus the discs' overlap distance [m]
 BLOCK_M = 2.0  # a robot this close to a stalled leader is a candidate obstructor even off its path [m]
 AHEAD_M = 12.0  # how far along its own path an obstructor is checked for heading back to the leader [m]
-CLEAR_EXTRA_M = 0.3  # margin beyond two radii between a refuge and a path, or another refuge [m]
-SEARCH_M = 15.0  # refuges farther than this (through free space) are not considered [m]
-MAX_TRIES = 5  # refuge candidates handed to the global planner before giving up
-SKIP_M = 0.6  # candidates this close to one the global planner could not reach are not tried [m]
 
 
 @dataclass
@@ -102,16 +97,8 @@ class Yielding:
         self.fleet = fleet
         self.locks: Dict[FrozenSet[str], str] = {}  # pair -> the id that goes first
         self.giving_way: Dict[str, GiveWay] = {}
-        field = fleet.progress
-        self.k, self.cell_m, self.grid = field.k, field.cell_m, field.grid
-        fine_free = fleet.global_planner.free
-        self.strict = ~_coarsen_any(~fine_free, self.k)  # every fine cell free: a safe refuge
-        self.free = field.free
-        rows, cols = np.nonzero(self.free)
-        xs, ys = self.grid.cell_to_world(rows * self.k + (self.k - 1) / 2.0, cols * self.k + (self.k - 1) / 2.0)
-        self.centres = np.column_stack([xs, ys])
-        self.cells = np.column_stack([rows, cols])
-        self.clear_m = 2 * fleet.scenario.robot_radius + CLEAR_EXTRA_M
+        self.refuges = RefugeFinder(fleet)
+        self.clear_m = self.refuges.clear_m
         self._order: Optional[Dict[str, tuple]] = None
         self._no_refuge: Dict[Tuple[str, str], float] = {}  # (robot, leader) -> when none was found [s]
         self.events: list = []
@@ -153,7 +140,7 @@ class Yielding:
 
     def obstructors(self, leader) -> List:
         """The lower-ranked robots in ``leader``'s way (module doc, 2), farthest from it first."""
-        ahead = self._remaining(leader)
+        ahead = remaining_way(leader)
         tree = cKDTree(ahead)
         fleet = self.fleet
         # stalled twice the time: whoever stands on its way, crossing or not (junction seed 0: two
@@ -246,75 +233,11 @@ class Yielding:
         # leader r1 through the bay where r0 waited, then r0 east past both in the 1 m lane).
         others = [r.xy for r in fleet.robots if r is not robot and r is not leader]
         walls = [leader.xy] + others + [w.refuge for r, w in self.giving_way.items() if r != robot.id]
-        free = self.free.copy()
-        # the discs the global planner closes, grown by half a coarse cell's diagonal (the
-        # coarse grid is optimistic: a cell is free if any of its fine cells is)
-        closed_m = fleet.global_planner.blocker_radius_m + self.cell_m * math.sqrt(0.5)
-        blocked = self._within(walls, closed_m) & ~self._within([robot.xy], 1.5 * self.cell_m)
-        free[self.cells[blocked, 0], self.cells[blocked, 1]] = False
-        graph, index = _grid_graph(free, self.cell_m)
-        start = self._node(index, robot.xy)
-        if start is None:
-            return None
-        dist = dijkstra(graph, indices=start, directed=False, limit=SEARCH_M)
-        node = index[self.cells[:, 0], self.cells[:, 1]]
-        reach = np.where(node >= 0, dist[np.maximum(node, 0)], np.inf)
         goals = [(r.spec.goal.x, r.spec.goal.y) for r in fleet.robots if r is not robot]
-        ok = self.strict[self.cells[:, 0], self.cells[:, 1]] & ~self._within(
-            [self._remaining(leader)] + walls + goals, self.clear_m)
         # Preferably off everybody's way (a refuge in a corridor another robot needs is
         # a new obstruction: junction seed 0 sent three robots into one 1.2 m arm), else
         # off the higher-ranked robots' ways, else off the leader's alone.
         drivers = [r for r in fleet.robots if r.active and r is not robot and r is not leader]
-        everyone = ok & ~self._within([self._remaining(r) for r in drivers], self.clear_m)
-        higher = ok & ~self._within([self._remaining(r) for r in drivers
-                                      if self.rank(r.id) < self.rank(robot.id)], self.clear_m)
-        for mask in (everyone, higher, ok):
-            found = self._first_reachable(robot, np.where(mask, reach, np.inf), np.array(walls))
-            if found is not None:
-                return found
-        return None
-
-    def _first_reachable(self, robot, reach: np.ndarray, closed: np.ndarray) -> Optional[tuple]:
-        """(path, xy) of the nearest candidate the global planner reaches, of ``MAX_TRIES``.
-
-        Candidates near one it could not reach are skipped: they fail the same way
-        (two closed discs leave no room for the curve between them).
-        """
-        failed: List[np.ndarray] = []
-        for i in np.argsort(reach):
-            if not math.isfinite(reach[i]) or len(failed) >= MAX_TRIES:
-                return None
-            xy = self.centres[i]
-            if any(math.hypot(*(xy - f)) < SKIP_M for f in failed):
-                continue
-            goal = (float(xy[0]), float(xy[1]))
-            try:
-                return self.fleet.global_planner.replan(robot.id, robot.xy, goal, None, closed_xy=closed), goal
-            except PlannerError:
-                failed.append(xy)
-        return None
-
-    def _within(self, shapes: Sequence, distance_m: float) -> np.ndarray:
-        """Mask over the free cells: centre closer than ``distance_m`` to any point of ``shapes``."""
-        pts = [np.asarray(s, dtype=float).reshape(-1, 2) for s in shapes]
-        pts = [p for p in pts if len(p)]
-        if not pts:
-            return np.zeros(len(self.centres), dtype=bool)
-        return cKDTree(np.vstack(pts)).query(self.centres, distance_upper_bound=distance_m)[0] < distance_m
-
-    def _remaining(self, robot) -> np.ndarray:
-        """``robot``'s position and the rest of the path it tracks, (n, 2) [m]."""
-        ref = robot.reference
-        pts = ref.xy[ref.s >= ref.project(robot.xy)[0][0]]
-        return np.vstack([robot.xy[None, :], pts])
-
-    def _node(self, index: np.ndarray, xy) -> Optional[int]:
-        row, col = self.grid.world_to_cell(xy[0], xy[1])
-        r, c = int(row) // self.k, int(col) // self.k
-        h, w = index.shape
-        for dr in (0, -1, 1):
-            for dc in (0, -1, 1):
-                if 0 <= r + dr < h and 0 <= c + dc < w and index[r + dr, c + dc] >= 0:
-                    return int(index[r + dr, c + dc])
-        return None
+        everyone = [remaining_way(r) for r in drivers]
+        higher = [remaining_way(r) for r in drivers if self.rank(r.id) < self.rank(robot.id)]
+        return self.refuges.find(robot, walls, [remaining_way(leader)] + goals, (everyone, higher))

@@ -14,6 +14,7 @@ from ommp_ros1.local_planner import braking_plan
 from ommp_ros1.scenario import load_named
 from ommp_ros1.sim.config import SimConfig
 from ommp_ros1.sim.fleet import Fleet
+from ommp_ros1.sim.refuge import remaining_way
 from ommp_ros1.sim.yielding import GiveWay
 
 from .simhelpers import lane_swap
@@ -229,7 +230,7 @@ def test_refuges_keep_off_every_robots_way_when_they_can():
         _, xy = fleet.policy._refuge(robot, leader)
         for other in fleet.robots:
             if other is not robot:
-                assert np.min(np.hypot(*(fleet.policy._remaining(other) - xy).T)) >= CLEAR, (robot.id, other.id)
+                assert np.min(np.hypot(*(remaining_way(other) - xy).T)) >= CLEAR, (robot.id, other.id)
 
 
 def test_a_refuge_is_not_reached_through_another_robot():
