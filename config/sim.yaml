@@ -16,6 +16,10 @@ progress_min_m: 0.2
 progress_cell_m: 0.2         # cell of the geodesic distance field measuring progress
 yielding: false              # the yielding rule (beyond the paper; see sim/yielding.py)
 yield_after_s: 4.0
+make_way: false              # a robot parked at its goal steps aside for robots it shuts in (sim/make_way.py)
+make_way_after_s: 4.0        # a robot without progress this long is checked for parked robots shutting it in
+make_way_detour_m: 5.0       # ... they do if the way round them is this much longer, or there is none
+make_way_max_s: 60.0         # a robot away from its goal goes back after this long in any case
 limit_tolerance: 1.0e-6
 solve_budget: iterations     # iterations: repeatable (no wall-clock judgement of solves) | wall: as the node
 workers: 0                   # processes solving the local planners: 0 = one per core (>= 4 robots each), 1 = this one

@@ -72,6 +72,8 @@ def register(parser: argparse.ArgumentParser) -> None:
                         help="priority rules to run per case (default both, compared in the same run)")
     parser.add_argument("--one-way", action="store_true",
                         help="narrow corridors become one-way streets (global_planner/one_way.py)")
+    parser.add_argument("--make-way", action="store_true",
+                        help="a robot parked at its goal steps aside for robots it shuts in (sim/make_way.py)")
     add_local_config_option(parser)
 
 
@@ -95,9 +97,9 @@ def run(args: argparse.Namespace) -> int:
     planners = planners_for(args)  # once: every case of this run uses the same parameters
     if args.one_way:
         planners = (with_one_way(planners[0]), planners[1])
-    base = with_config(SimConfig(), max_time_s=args.max_time, workers=args.workers)
+    base = with_config(SimConfig(), max_time_s=args.max_time, workers=args.workers, make_way=args.make_way)
     columns = COLUMNS if args.seeds == 1 else SEED_COLUMNS
-    doc: Dict[str, Any] = {"one_way": args.one_way, "cases": {}}
+    doc: Dict[str, Any] = {"one_way": args.one_way, "make_way": args.make_way, "cases": {}}
     rows = []
     for case in args.cases:
         scenario = load_case(case, args.movingai)

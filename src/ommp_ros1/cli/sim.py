@@ -26,6 +26,8 @@ def register(parser: argparse.ArgumentParser) -> None:
                         help="the yielding rule beyond the paper (sim/yielding.py)")
     parser.add_argument("--one-way", action="store_true",
                         help="narrow corridors become one-way (global_planner/one_way.py; beyond the paper)")
+    parser.add_argument("--make-way", action="store_true",
+                        help="a robot parked at its goal steps aside for robots it shuts in (sim/make_way.py)")
     parser.add_argument("--workers", type=int, default=SimConfig.workers,
                         help="processes solving the local planners (0: one per core; same results for any value)")
     parser.add_argument("--out", required=True, help="folder for trajectories.csv, summary.json, plots")
@@ -36,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
     from ..sim.run import perturbed, shipped_configs, simulate, with_one_way  # heavy imports after argument errors
     config = from_dict(SimConfig, {"max_time_s": args.max_time, "priority": args.priority,
                                    "replan": not args.no_replan, "workers": args.workers,
-                                   "yielding": args.yielding}, "sim")
+                                   "yielding": args.yielding, "make_way": args.make_way}, "sim")
     scenario = perturbed(scenarios.from_args(args), args.seed)
     global_config, local_config = shipped_configs()  # what the nodes run with
     if args.one_way:

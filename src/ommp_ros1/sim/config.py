@@ -49,6 +49,14 @@ class SimConfig:
         yielding: the yielding rule of ``yielding.py`` (beyond the paper) is on.
         yield_after_s: a robot that made no progress for this long, blocked by a
             stalled higher-priority neighbour, moves out of its way [s].
+        make_way: the make-way rule of ``make_way.py`` (beyond the paper) is on: a
+            robot parked at its goal steps aside for a robot it shuts in.
+        make_way_after_s: a robot that made no progress for this long is checked
+            for parked robots shutting it in (and again at most this often) [s].
+        make_way_detour_m: they shut it in if the way round them is this much
+            longer than the way through them [m], or there is none.
+        make_way_max_s: a robot away from its goal goes back after this long,
+            whoever still wants to pass [s].
         limit_tolerance: relative slack of the wheel-limit checks (rounding).
         solve_budget: ``iterations`` (repeatable: a solve is limited by its solver's
             ``max_iter`` only, never judged late by the wall clock) or ``wall`` (the
@@ -75,6 +83,10 @@ class SimConfig:
     progress_cell_m: float = 0.2
     yielding: bool = False
     yield_after_s: float = 4.0
+    make_way: bool = False
+    make_way_after_s: float = 4.0
+    make_way_detour_m: float = 5.0
+    make_way_max_s: float = 60.0
     limit_tolerance: float = 1e-6
     solve_budget: str = "iterations"
     workers: int = 0
@@ -92,7 +104,8 @@ class SimConfig:
         if self.priority not in PRIORITIES:
             raise ValueError(f"priority must be one of {', '.join(PRIORITIES)}, got {self.priority!r}")
         for name in ("replan_cooldown_s", "replan_min_remaining_m", "arrival_tolerance_m", "arrival_speed_mps", "stall_time_s",
-                     "progress_min_m", "progress_cell_m", "yield_after_s", "parked_margin_m"):
+                     "progress_min_m", "progress_cell_m", "yield_after_s", "parked_margin_m",
+                     "make_way_after_s", "make_way_detour_m", "make_way_max_s"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
         if self.solve_budget not in BUDGETS:

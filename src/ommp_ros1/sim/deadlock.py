@@ -136,6 +136,12 @@ class StallMonitor:
             self._best[rid], self._since[rid] = distance_m, now
             self._fleet_since = now
 
+    def restart(self, now: float, rid: str) -> None:
+        """``rid`` got a new task at ``now`` [s] (off its goal and back): its progress is measured
+        afresh from where it stands, and it has not been idle."""
+        self._best.pop(rid, None)
+        self._since[rid] = now
+
     def arrived(self, now: float) -> None:
         """A robot arrived at ``now`` [s]: progress of the fleet's, whoever is left."""
         self._fleet_since = now

@@ -57,6 +57,7 @@ from .output import TrajectoryWriter
 from .parallel import PlannerPool, Request, auto_workers
 from .plant import Plant
 from .robot import ReplanEvent, SimRobot
+from .make_way import MakeWay
 from .yielding import Yielding
 
 LOG = logging.getLogger(__name__)
@@ -81,6 +82,7 @@ class SimResult:
     samples: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 5)))
     separation: np.ndarray = field(default_factory=lambda: np.zeros(0))
     yielding_events: list = field(default_factory=list)
+    make_way_events: list = field(default_factory=list)
     workers: int = 1  # processes that solved the local planners
     worker_peak_rss_mb: List[float] = field(default_factory=list)  # peak memory of each extra process [MB]
     free_cores_wall_s: float = 0.0  # the run's wall time on free cores, from CPU times (see Fleet.run)
@@ -127,7 +129,9 @@ class Fleet:
         self._tick = 0
         self._history: Deque[Dict[str, TrajectoryObstacle]] = deque(maxlen=max(1, self.config.message_delay_periods))
         self._pending: Dict[str, str] = {}
+        self.parked_radius_m = 2 * radius + self.config.parked_margin_m  # closed disc in replans [m]
         self.policy = Yielding(self) if self.config.yielding else None
+        self.make_way = MakeWay(self) if self.config.make_way else None
 
     def _robot(self, index: int, spec) -> SimRobot:
         lim = self.local_config.limits
@@ -199,7 +203,8 @@ class Fleet:
         times, states = writer.arrays() if writer is not None else (np.zeros(0), np.zeros((0, 0, 5)))
         return SimResult(self.scenario, self.robots, self.now, reason, deadlock, self.events, self.safety,
                          plan_wall, time.perf_counter() - wall0, times, states, np.array(separation),
-                         list(self.policy.events) if self.policy is not None else [], self.pool.workers,
+                         list(self.policy.events) if self.policy is not None else [],
+                         list(self.make_way.events) if self.make_way is not None else [], self.pool.workers,
                          list(self.pool.worker_peak_rss_mb), self._free_cores_wall(cpu0))
 
     def _free_cores_wall(self, cpu0: float) -> float:
@@ -229,6 +234,8 @@ class Fleet:
         """Steps 1-3 of the module doc; returns (stop reason or "", deadlock or None)."""
         self._answer_replans()
         self._check_arrivals()
+        if self.make_way is not None:
+            self.make_way.step(self.now)
         active = [r.id for r in self.robots if r.active]
         for rid in active:
             robot = self.by_id[rid]
@@ -257,7 +264,7 @@ class Fleet:
     def _check_arrivals(self) -> None:
         cfg = self.config
         for robot in self.robots:
-            if not robot.active:
+            if not robot.active or (self.make_way is not None and robot.id in self.make_way.away):
                 continue
             goal = robot.spec.goal
             near = math.hypot(robot.xy[0] - goal.x, robot.xy[1] - goal.y) <= cfg.arrival_tolerance_m
@@ -285,8 +292,7 @@ class Fleet:
             plans = dict(zip((r.id for r in driving), self.pool.step(requests)))
         for robot in order:
             if not robot.active:
-                if robot.reference is None or robot.arrived_at is not None:
-                    fresh[robot.id] = robot.parked_obstacle(self.now, radius)
+                fresh[robot.id] = robot.parked_obstacle(self.now, radius)
                 continue
             if delay > 0:
                 plan = plans[robot.id]
@@ -328,6 +334,12 @@ class Fleet:
             return replace(other, weight=mine + _RANK_GAP_M if higher else mine - _RANK_GAP_M)
         return other
 
+    def ranks_above(self, a: SimRobot, b: SimRobot) -> bool:
+        """True if robot ``a`` has priority over robot ``b`` by their weights now (or the fixed order)."""
+        if self.config.priority == "id":
+            return a.index < b.index
+        return outranks(a.id, a.weight(), b.id, b.weight(), self.local_config.barrier.priority_hysteresis_m)
+
     def _outranked_by(self, robot: SimRobot, other: TrajectoryObstacle) -> bool:
         """True if ``other`` has priority over ``robot`` under the chosen rule."""
         if other.weight is None:
@@ -360,7 +372,8 @@ class Fleet:
             # a robot giving way drives the yielding rule's path to its refuge, not to its goal (a
             # request from before it was sent took single_lane seed 0's r0 back into its leader's way)
             giving_way = self.policy is not None and rid in self.policy.giving_way
-            if robot.active and not giving_way:
+            away = self.make_way is not None and rid in self.make_way.away  # it drives to its refuge too
+            if robot.active and not giving_way and not away:
                 self._replan(robot, why, inbox)
         self._pending.clear()
 
@@ -371,11 +384,11 @@ class Fleet:
         higher = [o for o in inbox.values() if o.id != robot.id and self._outranked_by(robot, o)]
         closed = [o.xy[0] for o in higher if not self.by_id[o.id].active]
         avoid_xy = avoid_points(robot.xy, [o for o in higher if self.by_id[o.id].active], self.table.radius)
-        goal, parked_m = robot.spec.goal, 2 * self.scenario.robot_radius + self.config.parked_margin_m
+        goal = robot.spec.goal
         try:
             new = self.global_planner.replan(robot.id, robot.xy, (goal.x, goal.y), avoid_xy,
                                              closed_xy=np.array(closed) if closed else None,
-                                             closed_radius_m=parked_m)
+                                             closed_radius_m=self.parked_radius_m)
         except PlannerError as err:
             self.events.append(ReplanEvent(self.now, robot.id, why, False, error=str(err)))
             robot.planner.trigger.reset(self.now)

@@ -104,13 +104,13 @@ def write_summary(path: str | Path, summary: Dict[str, Any]) -> Path:
 
 
 def write_events(path: str | Path, result) -> Path:
-    """Write the collisions, obstacle contacts, replan answers and yielding decisions of a run."""
+    """Write the collisions, obstacle contacts, replan answers, yielding and make-way decisions of a run."""
     from dataclasses import asdict
-    policy = getattr(result, "yielding_events", None)
     doc = {"collisions": [asdict(c) for c in result.safety.collisions],
            "obstacle_contacts": [asdict(c) for c in result.safety.obstacle_contacts],
            "replans": [asdict(e) for e in result.events],
-           "yielding": [list(e) for e in policy or ()]}
+           "yielding": [list(e) for e in getattr(result, "yielding_events", None) or ()],
+           "make_way": [list(e) for e in getattr(result, "make_way_events", None) or ()]}
     path = Path(path)
     try:
         path.write_text(json.dumps(_clean(doc), indent=1) + "\n", encoding="utf-8")

@@ -64,6 +64,7 @@ class SimRobot:
     last_request: float = -math.inf
     solve_s: List[float] = field(default_factory=list)
     fallbacks: int = 0
+    waiting: bool = False  # parked at a refuge, off its goal (``make_way.py``)
     _weight_at: tuple = field(default=(None, None, None), repr=False)  # (reference, x, y) of the cached weight
     _weight: float = field(default=0.0, repr=False)
 
@@ -73,8 +74,8 @@ class SimRobot:
 
     @property
     def active(self) -> bool:
-        """Still driving: planned and not yet arrived."""
-        return self.reference is not None and self.arrived_at is None
+        """Still driving: planned, not yet arrived and not waiting at a refuge."""
+        return self.reference is not None and self.arrived_at is None and not self.waiting
 
     @property
     def xy(self) -> np.ndarray:
@@ -101,7 +102,7 @@ class SimRobot:
         self.lane = self.lanes.of(self.reference) if self.lanes is not None else self.reference
 
     def parked_obstacle(self, now: float, radius_m: float) -> TrajectoryObstacle:
-        """A robot that no longer drives (arrived, or never planned) as a fixed obstacle.
+        """A robot that does not drive (arrived, waiting, or never planned) as a fixed obstacle.
 
         Its weight is None, so every robot treats it as higher priority and goes
         around it; with a real weight (about 0 at its goal) everyone would ignore it.

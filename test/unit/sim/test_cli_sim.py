@@ -53,7 +53,23 @@ def test_a_run_that_cannot_finish_writes_what_it_has(tmp_path, room, capsys):
     assert np.all(np.diff(times) <= 0.05 + 1e-9) and times[-1] == pytest.approx(0.5)
     assert float(rows[-1]["x"]) > 0.6  # it moved
     events = json.loads((out / "events.json").read_text())
-    assert set(events) == {"collisions", "obstacle_contacts", "replans", "yielding"}
+    assert set(events) == {"collisions", "obstacle_contacts", "replans", "yielding", "make_way"}
     for name in ("trajectories.png", "speeds.png", "separation.png", "solve_times.png", "animation.gif"):
         assert (out / name).stat().st_size > 1000, name
     assert "0/1 robots arrived" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("flags, expected", [([], (False, False)), (["--make-way"], (True, False)),
+                                             (["--yielding", "--make-way"], (True, True))])
+def test_the_rules_beyond_the_paper_are_switched_on_by_their_flags(tmp_path, monkeypatch, flags, expected):
+    import ommp_ros1.sim.run as sim_run
+    seen = []
+
+    def fake_simulate(scenario, config, out, **kwargs):
+        seen.append((config.make_way, config.yielding))
+        raise KeyboardInterrupt  # stop before anything runs
+
+    monkeypatch.setattr(sim_run, "simulate", fake_simulate)
+    with pytest.raises(KeyboardInterrupt):
+        run_sim("--scenario", "queuing", *flags, "--out", str(tmp_path / "out"))
+    assert seen == [expected]
