@@ -240,7 +240,9 @@ class Fleet:
         for rid in active:
             robot = self.by_id[rid]
             self.stall.update(self.now, rid, self.progress.distance(rid, *robot.xy))
-        if not active:
+        # a robot waiting at a refuge goes back to its goal in a later period (MovingAI-100 stopped
+        # with a29 waiting, 99 of 100 home)
+        if not active and not any(r.waiting for r in self.robots):
             return "all robots arrived" if all(r.arrived_at is not None for r in self.robots) \
                 else "every planned robot arrived", None
         if self.stall.deadlocked(self.now, active):

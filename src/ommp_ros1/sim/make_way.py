@@ -25,17 +25,16 @@ rule does, every solve period, when ``make_way`` is on:
    It drives back to its goal once no other driving robot's way, in the next
    ``AHEAD_M`` of it (all of it, for the robots it made way for), passes
    within the clearance of that goal (the queue has gone through) nor of the
-   narrow parts of the way back (where two robots
-   cannot pass: it would meet them head-on), or after ``make_way_max_s`` in
-   any case.
-4. **Head-on where two cannot pass.** The same robot, stalled, with a
-   lower-priority robot standing on its way ahead whose own way runs back
-   through it (each has to go through the other), both where the map's
-   clearance is under the refuges' (two radii and a margin): the lower one
-   steps aside to a refuge clear of the higher one's way, and goes back as
-   in 3. MovingAI-100's a16 and a42 stood so in a 1 m aisle for 112 s, each
-   replanned every 2-3 s onto the same way through the other (a replan
-   avoids only the higher-priority robots).
+   narrow parts of the way back (where two robots cannot pass: it would meet
+   them head-on), or after ``make_way_max_s`` in any case.
+4. **Head-on where two cannot pass.** The same robot, stalled for twice
+   ``make_way_after_s``, with a lower-priority robot as long stalled on its
+   way ahead whose own way runs back through it (each has to go through the
+   other), both where the map's clearance is under the refuges' (two radii
+   and a margin): the lower one steps aside to a refuge clear of the higher
+   one's way, and goes back as in 3. MovingAI-100's a16 and a42 stood so in a
+   1 m aisle for 112 s, each replanned every 2-3 s onto the same way through
+   the other (a replan avoids only the higher-priority robots).
 
 The ROS nodes do not run this rule: there an arrived robot's local planner
 keeps solving with weight 0 and yields as the paper's rule makes it
@@ -132,11 +131,16 @@ class MakeWay:
     def _clear_head_on(self, now: float, robot) -> None:
         """A lower-priority robot standing head-on in ``robot``'s way where two cannot pass steps aside."""
         fleet = self.fleet
+        # stalled twice as long: warehouse-32's r23 and r26 stood head-on for 4 s and would have passed
+        # each other by themselves; sent back, r26 arrived 9.8 s later
+        stalled_s = 2 * fleet.config.make_way_after_s
+        if fleet.stall.idle_s(now, robot.id) < stalled_s:
+            return
         ahead = _within_path(remaining_way(robot), AHEAD_M)
         for other in fleet.robots:
             if other is robot or not other.active or other.id in self.away or not fleet.ranks_above(robot, other):
                 continue
-            if fleet.stall.idle_s(now, other.id) < fleet.config.make_way_after_s or not self._head_on(ahead, other):
+            if fleet.stall.idle_s(now, other.id) < stalled_s or not self._head_on(ahead, other):
                 continue
             if len(self._narrow(np.array([robot.xy, other.xy]))) < 2:
                 continue  # where they can pass, their local planners take them past each other

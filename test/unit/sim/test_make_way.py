@@ -120,3 +120,15 @@ def test_the_lower_robot_of_a_head_on_pair_backs_out_to_a_refuge(make_way):
     assert result.stop_reason == "all robots arrived", result.stop_reason
     assert not result.safety.collisions and not result.safety.obstacle_contacts
     assert [e[1:] for e in result.make_way_events] == [("low", "makes way", "high"), ("low", "goes back", "high")]
+
+
+def test_the_run_goes_on_while_a_robot_waits_at_its_refuge():
+    """MovingAI-100 stopped as "every planned robot arrived" with a29 waiting: the last robot it made
+    way for had arrived, and its way back was due to be searched in the next period."""
+    fleet, parker = _waiting_parker(2.0)
+    fleet.by_id["b"].arrived_at = 0.5
+    fleet.make_way.away["parker"].retry_at = 10.0
+    assert fleet._solve_period() == ("", None)
+    fleet.now = 10.0
+    fleet._solve_period()
+    assert parker.active
