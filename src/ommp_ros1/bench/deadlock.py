@@ -8,7 +8,8 @@ passing bay, two robots from each end), ``junction`` (a four-way junction of
 --seed S``), with each of ``--rules``: ``paper`` is OM-MP's priority rule with
 the local planner as shipped (``config/local_planner.yaml``, so with its
 fleet-safety additions: guard, off-plan neighbours first, evading), and
-``yielding`` adds the yielding rule of ``sim/yielding.py``. Per family and rule
+``yielding`` adds the yielding rule of ``sim/yielding.py``, ``make_way`` the
+make-way rule of ``sim/make_way.py`` instead. Per family and rule
 it prints the share of robots that arrived, the share of runs where all
 arrived, the share stopped as deadlocked (no progress for ``stall_time_s``),
 runs with a collision between robots, runs where a robot's disc touched a wall,
@@ -34,7 +35,7 @@ from ._simruns import add_local_config_option, over_seeds, planners_for, quiet, 
 HELP = "deadlock families (circle swap, single lane, junction) over seeds: arrival and deadlock rates"
 
 FAMILIES = ("circle_swap", "single_lane", "junction")
-RULES = {"paper": {"yielding": False}, "yielding": {"yielding": True}}
+RULES = {"paper": {"yielding": False}, "yielding": {"yielding": True}, "make_way": {"make_way": True}}
 COLUMNS = ("family", "rule", "runs", "arrival_rate", "complete_rate", "deadlock_rate", "collision_runs", "contact_runs",
            "median_makespan_s", "median_wall_s")
 
@@ -45,7 +46,7 @@ def register(parser: argparse.ArgumentParser) -> None:
                         help=f"families to run (default all: {', '.join(FAMILIES)})")
     parser.add_argument("--seeds", type=int, default=10, help="perturbed runs per family and rule (default 10)")
     parser.add_argument("--rules", nargs="+", choices=tuple(RULES), default=list(RULES),
-                        help="paper (OM-MP as published) and/or yielding (our rule)")
+                        help="paper (OM-MP as published), yielding and/or make_way (our rules)")
     parser.add_argument("--max-time", type=float, default=60.0, help="simulated time limit per run [s]")
     parser.add_argument("--workers", type=int, default=None,
                         help="processes per run solving the local planners (default: the simulator's, "
