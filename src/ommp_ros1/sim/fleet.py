@@ -27,7 +27,8 @@ period run on ``workers`` processes (``parallel.py``) with the same results.
 
 Arrived robots park and are published as fixed obstacles that everyone goes
 around; in replans they are closed discs (two radii + ``parked_margin_m``), since they never
-move again. ``--priority id`` replaces the paper's weights by a fixed order by
+move again, unless the opt-in make-way rule (``make_way.py``) sends one to a refuge for a
+robot it shuts in. ``--priority id`` replaces the paper's weights by a fixed order by
 position in the robots file; the fleet does it by rewriting the weights a
 robot sees relative to its own (see ``_view``).
 """
@@ -52,12 +53,12 @@ from ..local_planner.static import StaticObstacles
 from ..scenario import Scenario
 from .config import SimConfig
 from .deadlock import ProgressField, StallMonitor
+from .make_way import MakeWay
 from .metrics import SafetyMonitor, polyline_length
 from .output import TrajectoryWriter
 from .parallel import PlannerPool, Request, auto_workers
 from .plant import Plant
 from .robot import ReplanEvent, SimRobot
-from .make_way import MakeWay
 from .yielding import Yielding
 
 LOG = logging.getLogger(__name__)
