@@ -265,17 +265,19 @@ class Fleet:
         return {"t": round(self.now, 3), "robots": robots}
 
     def _check_arrivals(self) -> None:
-        cfg = self.config
         for robot in self.robots:
             if not robot.active or (self.make_way is not None and robot.id in self.make_way.away):
                 continue
-            goal = robot.spec.goal
-            near = math.hypot(robot.xy[0] - goal.x, robot.xy[1] - goal.y) <= cfg.arrival_tolerance_m
-            slow = float(np.max(np.abs(robot.plant.state[2:4]))) <= cfg.arrival_speed_mps
-            if near and slow:
+            if self.at_rest_near(robot, (robot.spec.goal.x, robot.spec.goal.y)):
                 robot.arrived_at = self.now
                 robot.source.stop(self.now, "arrived")
                 self.stall.arrived(self.now)
+
+    def at_rest_near(self, robot: SimRobot, xy) -> bool:
+        """True if ``robot`` is within the arrival tolerance of ``xy`` [m], both wheels below the arrival speed."""
+        cfg = self.config
+        near = math.hypot(robot.xy[0] - xy[0], robot.xy[1] - xy[1]) <= cfg.arrival_tolerance_m
+        return near and float(np.max(np.abs(robot.plant.state[2:4]))) <= cfg.arrival_speed_mps
 
     # ---- planning -----------------------------------------------------------------
     def _plan_cycle(self) -> None:

@@ -203,7 +203,7 @@ class MakeWay:
     def _update(self, now: float, rid: str) -> None:
         fleet, away = self.fleet, self.away[rid]
         robot = fleet.by_id[rid]
-        if not away.waiting and self._at(robot, away.refuge):
+        if not away.waiting and fleet.at_rest_near(robot, away.refuge):
             away.waiting = robot.waiting = True
             robot.source.stop(now, "waiting at its refuge")
         timed_out = now - away.since >= fleet.config.make_way_max_s
@@ -230,11 +230,6 @@ class MakeWay:
         robot.planner.trigger.reset(now)
         self.events.append((round(now, 3), rid, "goes back", ",".join(sorted(away.shut_in))))
         LOG.info("t = %.2f s: %s goes back to its goal", now, rid)
-
-    def _at(self, robot, xy) -> bool:
-        cfg = self.fleet.config
-        near = math.hypot(robot.xy[0] - xy[0], robot.xy[1] - xy[1]) <= cfg.arrival_tolerance_m
-        return near and float(np.max(np.abs(robot.plant.state[2:4]))) <= cfg.arrival_speed_mps
 
     def _narrow(self, xy: np.ndarray) -> np.ndarray:
         """The points of ``xy`` where two robots cannot pass (the map's clearance under the refuges')."""
