@@ -20,6 +20,14 @@ def scene(name: str, width_m: float, height_m: float, rects, tasks: Sequence[Tas
     return out
 
 
+def place(fleet, rid: str, x: float, y: float, yaw: float):
+    """Put ``rid`` at (x, y) [m] at rest, tracking a fresh path to its goal; returns the robot."""
+    robot = fleet.by_id[rid]
+    robot.plant.state[:] = [x, y, 0.0, 0.0, yaw]
+    robot.follow(fleet.global_planner.plan(rid, robot.xy, robot.spec.goal))
+    return robot
+
+
 def open_pair() -> Scenario:
     """Two robots in an empty 8 m x 4 m room, crossing paths."""
     return scene("open_pair", 8.0, 4.0, [], [("a", (1.0, 1.0, 0.0), (7.0, 3.0, 0.0)),

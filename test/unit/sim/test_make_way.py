@@ -12,7 +12,7 @@ from ommp_ros1.sim.fleet import Fleet
 from ommp_ros1.sim.make_way import Away
 from ommp_ros1.sim.run import shipped_configs
 
-from .simhelpers import scene
+from .simhelpers import place, scene
 
 CORRIDOR = (4.0, 12.0)  # x range [m] of the 1 m corridor at y 2-3 m, the only way west
 
@@ -46,21 +46,14 @@ def test_without_the_rule_the_robot_stays_shut_in():
     assert [r["id"] for r in result.deadlock["robots"]] == ["b"]
 
 
-def _placed(fleet, rid, x, y, yaw):
-    robot = fleet.by_id[rid]
-    robot.plant.state[:] = [x, y, 0.0, 0.0, yaw]
-    robot.follow(fleet.global_planner.plan(rid, robot.xy, robot.spec.goal))
-    return robot
-
-
 def _waiting_parker(b_x: float):
     """``parker`` waits at a refuge west of the corridor; ``b`` stands at ``b_x`` heading west."""
     fleet = Fleet(_aisle(), SimConfig(workers=1, make_way=True), *shipped_configs())
     fleet.plan_all()
-    parker = _placed(fleet, "parker", 3.5, 1.0, 0.0)
+    parker = place(fleet, "parker", 3.5, 1.0, 0.0)
     parker.waiting = True
     fleet.make_way.away["parker"] = Away({"b"}, (3.5, 1.0), 0.0, waiting=True)
-    _placed(fleet, "b", b_x, 2.5, math.pi)
+    place(fleet, "b", b_x, 2.5, math.pi)
     return fleet, parker
 
 
@@ -92,7 +85,7 @@ def test_a_robot_parked_beside_the_way_is_left_alone():
                   SimConfig(workers=1, make_way=True), *shipped_configs())
     fleet.plan_all()
     fleet.by_id["parker"].arrived_at = 0.0
-    b = _placed(fleet, "b", 4.0, 3.0, 0.0)
+    b = place(fleet, "b", 4.0, 3.0, 0.0)
     fleet.make_way._clear_way(5.0, b)
     assert not fleet.make_way.away and not fleet.make_way.events
 

@@ -17,18 +17,10 @@ from ommp_ros1.sim.fleet import Fleet
 from ommp_ros1.sim.refuge import remaining_way
 from ommp_ros1.sim.yielding import GiveWay
 
-from .simhelpers import lane_swap
+from .simhelpers import lane_swap, place
 
 EAST, WEST = 0.0, math.pi
 CLEAR = 2 * 0.35 + 0.3  # two radii plus the rule's margin [m]
-
-
-def _place(fleet, rid, x, y, yaw):
-    """Put ``rid`` at (x, y) [m] at rest, tracking a fresh path to its goal."""
-    robot = fleet.by_id[rid]
-    robot.plant.state[:] = [x, y, 0.0, 0.0, yaw]
-    robot.follow(fleet.global_planner.plan(rid, robot.xy, robot.spec.goal))
-    return robot
 
 
 def _stall_all(fleet, now=0.0):
@@ -50,8 +42,8 @@ def lane():
     The fixed order (paths at t = 0) is r1, r3, r2, r0: r2 leads r0.
     """
     fleet = _lane(3)
-    _place(fleet, "r0", 11.2, 3.5, EAST)
-    _place(fleet, "r2", 12.1, 3.5, WEST)
+    place(fleet, "r0", 11.2, 3.5, EAST)
+    place(fleet, "r2", 12.1, 3.5, WEST)
     r1 = fleet.by_id["r1"]
     r1.plant.state[:2] = [r1.spec.goal.x, r1.spec.goal.y]
     r1.arrived_at = 0.0
@@ -62,7 +54,7 @@ def test_the_order_is_fixed_at_the_start():
     fleet = _lane()
     order = sorted(fleet.robots, key=lambda r: fleet.policy.rank(r.id))
     assert [r.id for r in order] == ["r1", "r3", "r2", "r0"]  # longest planned path first
-    _place(fleet, "r1", 20.0, 3.5, EAST)  # r1 has now the shortest way left ...
+    place(fleet, "r1", 20.0, 3.5, EAST)  # r1 has now the shortest way left ...
     assert fleet.by_id["r1"].weight() < fleet.by_id["r0"].weight()
     assert fleet.policy.rank("r1") < fleet.policy.rank("r0")  # ... and still goes first
 
@@ -80,10 +72,10 @@ def test_the_lower_robot_waits_in_the_bay_clear_of_the_leaders_path(lane):
 
 def test_head_on_robots_obstruct_same_direction_and_higher_ones_do_not():
     fleet = _lane()
-    r1 = _place(fleet, "r1", 8.0, 3.5, EAST)  # ranks first
-    r0 = _place(fleet, "r0", 10.0, 3.5, EAST)  # ahead of r1 the same way: not in its way
-    r2 = _place(fleet, "r2", 13.0, 3.5, WEST)  # head-on: in the way of r1 and of r0
-    _place(fleet, "r3", 21.5, 0.8, WEST)  # in the eastern room, off r1's path
+    r1 = place(fleet, "r1", 8.0, 3.5, EAST)  # ranks first
+    r0 = place(fleet, "r0", 10.0, 3.5, EAST)  # ahead of r1 the same way: not in its way
+    r2 = place(fleet, "r2", 13.0, 3.5, WEST)  # head-on: in the way of r1 and of r0
+    place(fleet, "r3", 21.5, 0.8, WEST)  # in the eastern room, off r1's path
     assert fleet.policy.obstructors(r1) == [r2]
     assert fleet.policy.obstructors(r2) == [r0]  # r0 ranks below r2 ...
     assert fleet.policy.obstructors(r0) == []  # ... so r2 is never sent away for r0
@@ -93,10 +85,10 @@ def test_head_on_robots_obstruct_same_direction_and_higher_ones_do_not():
 
 def test_a_queue_backs_off_rear_first_to_separate_refuges():
     fleet = _lane()
-    r1 = _place(fleet, "r1", 8.5, 3.5, EAST)
-    r2 = _place(fleet, "r2", 10.6, 3.5, WEST)
-    r3 = _place(fleet, "r3", 12.6, 3.5, WEST)
-    _place(fleet, "r0", 3.5, 5.5, EAST)  # in the western room, off the lane
+    r1 = place(fleet, "r1", 8.5, 3.5, EAST)
+    r2 = place(fleet, "r2", 10.6, 3.5, WEST)
+    r3 = place(fleet, "r3", 12.6, 3.5, WEST)
+    place(fleet, "r0", 3.5, 5.5, EAST)  # in the western room, off the lane
     assert fleet.policy.obstructors(r1) == [r3, r2]  # farthest from the leader first
     _stall_all(fleet)
     fleet.policy.step(5.0)
@@ -144,9 +136,9 @@ def test_a_robot_giving_way_is_handed_to_a_higher_leader_it_obstructs():
     r1 = fleet.by_id["r1"]
     r1.plant.state[:2] = [r1.spec.goal.x, r1.spec.goal.y]
     r1.arrived_at = 0.0
-    r0 = _place(fleet, "r0", 9.0, 3.5, EAST)
-    r2 = _place(fleet, "r2", 12.0, 3.5, WEST)
-    r3 = _place(fleet, "r3", 14.5, 3.5, WEST)  # ranks above r2
+    r0 = place(fleet, "r0", 9.0, 3.5, EAST)
+    r2 = place(fleet, "r2", 12.0, 3.5, WEST)
+    r3 = place(fleet, "r3", 14.5, 3.5, WEST)  # ranks above r2
     fleet.policy._send(0.0, r0, r2)
     assert fleet.policy.giving_way["r0"].blocker == "r2"
     assert fleet.policy.obstructors(r3) == [r0]
@@ -160,8 +152,8 @@ def test_a_robot_giving_way_is_handed_to_a_higher_leader_it_obstructs():
 def test_no_refuge_in_a_lane_without_a_bay():
     fleet = Fleet(lane_swap(), SimConfig(yielding=True, workers=1))
     fleet.plan_all()
-    a = _place(fleet, "a", 4.5, 0.7, EAST)
-    b = _place(fleet, "b", 5.5, 0.7, WEST)
+    a = place(fleet, "a", 4.5, 0.7, EAST)
+    b = place(fleet, "b", 5.5, 0.7, WEST)
     leader, other = sorted((a, b), key=lambda r: fleet.policy.rank(r.id))
     assert fleet.policy.obstructors(leader) == [other]
     _stall_all(fleet)
@@ -172,8 +164,8 @@ def test_no_refuge_in_a_lane_without_a_bay():
 def test_a_vain_refuge_search_waits_before_it_is_tried_again(monkeypatch):
     fleet = Fleet(lane_swap(), SimConfig(yielding=True, workers=1, yield_after_s=4.0))
     fleet.plan_all()
-    _place(fleet, "a", 4.5, 0.7, EAST)
-    _place(fleet, "b", 5.5, 0.7, WEST)
+    place(fleet, "a", 4.5, 0.7, EAST)
+    place(fleet, "b", 5.5, 0.7, WEST)
     calls = []
     real = fleet.policy._refuge
     monkeypatch.setattr(fleet.policy, "_refuge", lambda robot, leader: calls.append(robot.id) or real(robot, leader))
@@ -220,10 +212,10 @@ def test_refuges_keep_off_every_robots_way_when_they_can():
     not be sent into the arms the others still need."""
     fleet = Fleet(load_named("junction"), SimConfig(yielding=True, workers=1))
     fleet.plan_all()
-    _place(fleet, "r0", 7.7, 10.9, EAST)
-    _place(fleet, "r1", 11.28, 11.03, WEST)
-    leader = _place(fleet, "r2", 11.21, 10.28, math.pi / 2)
-    _place(fleet, "r3", 10.78, 11.6, -math.pi / 2)
+    place(fleet, "r0", 7.7, 10.9, EAST)
+    place(fleet, "r1", 11.28, 11.03, WEST)
+    leader = place(fleet, "r2", 11.21, 10.28, math.pi / 2)
+    place(fleet, "r3", 10.78, 11.6, -math.pi / 2)
     movers = fleet.policy.obstructors(leader)
     assert movers
     for robot in movers:
@@ -238,10 +230,10 @@ def test_a_refuge_is_not_reached_through_another_robot():
     sent to the bay, with the leader r1 at the bay's eastern end. r3's refuge west of both was
     reached through r0 in the 1 m lane, and the three stood there for good."""
     fleet = _lane()
-    leader = _place(fleet, "r1", 12.99, 4.25, -2.77)
-    r0 = _place(fleet, "r0", 13.37, 3.59, 0.49)
-    r3 = _place(fleet, "r3", 14.12, 3.51, -2.1)
-    _place(fleet, "r2", 4.9, 3.4, WEST)  # far down the lane, westbound
+    leader = place(fleet, "r1", 12.99, 4.25, -2.77)
+    r0 = place(fleet, "r0", 13.37, 3.59, 0.49)
+    r3 = place(fleet, "r3", 14.12, 3.51, -2.1)
+    place(fleet, "r2", 4.9, 3.4, WEST)  # far down the lane, westbound
     r0.follow(fleet.global_planner.plan("r0", r0.xy, (11.9, 4.7)))
     fleet.policy.giving_way["r0"] = GiveWay("r3", (11.9, 4.7), 11.8, 13.2)
     path, xy = fleet.policy._refuge(r3, leader)
@@ -255,11 +247,11 @@ def test_a_robot_waiting_on_a_higher_leaders_way_obstructs_it_whatever_its_headi
     both, came west through the bay; heading r3's way, r2 did not count as in its way, and
     waited there for good."""
     fleet = _lane()
-    leader = _place(fleet, "r1", 8.0, 3.5, EAST)
-    r2 = _place(fleet, "r2", 10.0, 3.5, EAST)
+    leader = place(fleet, "r1", 8.0, 3.5, EAST)
+    r2 = place(fleet, "r2", 10.0, 3.5, EAST)
     r2.follow(fleet.global_planner.plan("r2", r2.xy, (10.8, 3.5)))  # the last of its way to a refuge
-    _place(fleet, "r3", 21.5, 0.8, WEST)
-    _place(fleet, "r0", 3.5, 5.5, EAST)
+    place(fleet, "r3", 21.5, 0.8, WEST)
+    place(fleet, "r0", 3.5, 5.5, EAST)
     assert fleet.policy.obstructors(leader) == []  # driving its way, r2 would move off by itself
     fleet.policy.giving_way["r2"] = GiveWay("r3", (10.8, 3.5), 0.0, 9.0)
     assert fleet.policy.obstructors(leader) == [r2]  # waiting there, it would not
@@ -284,10 +276,10 @@ def test_a_leader_stalled_twice_the_time_has_whoever_stands_on_its_way_obstruct_
     """Junction seed 0: r1 and r3 crossed each other's way in the 1.2 m crossing, neither
     heading back along the other's path, and stood there for good."""
     fleet = _lane()
-    r1 = _place(fleet, "r1", 8.0, 3.5, EAST)
-    r0 = _place(fleet, "r0", 10.0, 3.5, EAST)  # on r1's way, driving the same way
-    _place(fleet, "r2", 21.5, 0.8, WEST)
-    _place(fleet, "r3", 2.5, 5.0, WEST)  # in the western room, near its goal
+    r1 = place(fleet, "r1", 8.0, 3.5, EAST)
+    r0 = place(fleet, "r0", 10.0, 3.5, EAST)  # on r1's way, driving the same way
+    place(fleet, "r2", 21.5, 0.8, WEST)
+    place(fleet, "r3", 2.5, 5.0, WEST)  # in the western room, near its goal
     _stall_all(fleet, now=0.0)
     wait = fleet.config.yield_after_s
     fleet.now = 2 * wait - 0.05
