@@ -21,5 +21,10 @@ for test in "${tests[@]}"; do
   fi
 done
 echo "rostest: $passed passed, $failed failed"
+# CI shows only the end of the output: repeat each failure's assertion there.
+for name in "${failures[@]}"; do
+  echo "[rostest] $name failed:"
+  awk 'on && /^--------------------/ {exit} /^(FAILURE|ERROR): / {on=1} on' "$ROS_HOME/$name.log" | head -60
+done
 [ "$failed" -eq 0 ] || { echo "[rostest] failed: ${failures[*]} (logs in $ROS_HOME)"; exit 1; }
 rm -rf "$ROS_HOME"
