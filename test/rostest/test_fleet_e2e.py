@@ -196,6 +196,8 @@ class FleetTest(unittest.TestCase):
                                              f"{fleet.min_separation:.3f} m {fleet.closest}")
         if fleet.min_separation < limit:
             lines += fleet.encounter()
+        if problems:  # also in the node's log: rostest drops a failed first attempt's results when it retries
+            rospy.logerr("fleet_e2e report:\n%s", "\n".join(lines))
         self.assertFalse(problems, "\n" + "\n".join(lines))
 
 
