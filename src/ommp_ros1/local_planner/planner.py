@@ -225,11 +225,16 @@ class LocalPlanner:
 
     def _along_path(self, now, state, reference, chosen, s_now, weight, stands: LocalPlan) -> LocalPlan:
         """The NLP again, warm-started along the path (``standstill``), for a robot whose plan
-        stands with nothing to wait for (no hard obstacle, so no relaxed retries either); its
-        plan if it gets on, else ``stands``, with the time of both solves."""
+        stands with nothing to wait for; its plan if it gets on, else ``stands``, with the time of
+        both solves. A relaxed retry's plan counts only if it keeps every hard d0 after all: its
+        other warm start gets robots going (random-16), but with d0 scaled to 0 it drove a robot
+        standing 0.75 m behind one parked on its path into it as a solved plan (the creeping
+        collisions of MovingAI's 1 m aisles)."""
         data, warm_x, warm_u = self._input(now, state, reference, chosen, s_now,
                                            warm=path_warm(self.config, state, reference, s_now))
-        result, name, _ = self._solve(data, warm_x, warm_u, len(chosen))
+        result, name, relaxed = self._solve(data, warm_x, warm_u, len(chosen))
+        if relaxed and self._violation(data, result) > _TOL:
+            result.success = False
         result.solve_time_s += stands.solve_time_s
         if result.success and result.solve_time_s <= self.config.horizon.solve_time_limit_s:
             plan = self._accept(now, state, data, chosen, result, name, weight)
