@@ -55,7 +55,6 @@ def test_with_a_hard_obstacle_in_the_way_it_keeps_clear_of_it(config, warehouse)
     assert np.hypot(*(state[:2] - [13.06, 7.5])) >= 0.35 + 0.3 + cfg.barrier.margin_m - 1e-3
 
 
-
 def test_standing_behind_a_parked_robot_in_a_1m_aisle_it_does_not_creep_into_it():
     """The second solve keeps the parked robot's d0: its relaxed retry (d0 scaled to 0) came back as
     a solved plan straight into it (MovingAI-100's creeping collisions, twenty-first session)."""
